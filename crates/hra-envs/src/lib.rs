@@ -1,0 +1,130 @@
+//! Environments for hra, free of tensors (see `docs/ARCHITECTURE.md`).
+//!
+//! Every environment implements [`Env`]: `reset(seed)` builds a level from a seed, `step(action)`
+//! returns a [`Step`] with `terminated` and `truncated` kept apart, and `observe` writes the current
+//! observation (u8, HWC, shape [`EnvSpec::obs_shape`]) into a caller-owned buffer. Environments are
+//! created by id through [`make`], which is the one registry every command and config goes through.
+
+#![deny(missing_docs)]
+
+use thiserror::Error;
+
+/// How an environment renders its observation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ObsMode {
+    /// Compact symbolic observation (MiniGrid: the 7×7×3 `image` encoding).
+    Symbolic,
+    /// RGB pixels (MiniGrid: the 56×56×3 agent view at tile 8; Crafter: 64×64×3).
+    Rgb,
+}
+
+impl ObsMode {
+    /// Parses `"symbolic"` or `"rgb"`.
+    pub fn parse(name: &str) -> Result<Self, EnvError> {
+        match name {
+            "symbolic" => Ok(Self::Symbolic),
+            "rgb" => Ok(Self::Rgb),
+            other => Err(EnvError::UnknownObsMode(other.to_string())),
+        }
+    }
+}
+
+/// Static facts about an environment instance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvSpec {
+    /// Registered id, e.g. `MiniGrid-MultiRoom-N4-S5-v1`.
+    pub id: String,
+    /// Number of discrete actions.
+    pub num_actions: usize,
+    /// Observation shape, height × width × channels (u8, row-major HWC).
+    pub obs_shape: [usize; 3],
+    /// Step limit after which an episode is truncated.
+    pub max_episode_steps: u32,
+}
+
+impl EnvSpec {
+    /// Number of bytes of one observation.
+    pub fn obs_len(&self) -> usize {
+        self.obs_shape.iter().product()
+    }
+}
+
+/// What one call of [`Env::step`] returns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// Reward of this transition (f64 so MiniGrid's rewards compare bit-exactly with Python's).
+    pub reward: f64,
+    /// The episode ended inside the MDP (goal, death): do not bootstrap.
+    pub terminated: bool,
+    /// The episode was cut by the time limit: the next state still has value.
+    pub truncated: bool,
+}
+
+impl Step {
+    /// `terminated || truncated`.
+    pub fn done(&self) -> bool {
+        self.terminated || self.truncated
+    }
+}
+
+/// A single environment.
+pub trait Env: Send {
+    /// Static facts: id, actions, observation shape, time limit.
+    fn spec(&self) -> &EnvSpec;
+    /// Builds the level of `seed` and starts a new episode.
+    fn reset(&mut self, seed: u64);
+    /// Applies `action` (`< num_actions`). Calling it after the episode ended is a documented panic.
+    fn step(&mut self, action: usize) -> Step;
+    /// Writes the current observation into `out` (`out.len() == spec().obs_len()`).
+    fn observe(&self, out: &mut [u8]);
+}
+
+/// Errors of environment construction and level generation.
+#[derive(Debug, Error, PartialEq)]
+pub enum EnvError {
+    /// No environment is registered under this id.
+    #[error("unknown environment id `{id}`; registered ids: {known}")]
+    UnknownEnv {
+        /// The id asked for.
+        id: String,
+        /// Comma-separated list of registered ids.
+        known: String,
+    },
+    /// The observation mode name is not `symbolic` or `rgb`.
+    #[error("unknown observation mode `{0}`; use \"symbolic\" or \"rgb\"")]
+    UnknownObsMode(String),
+    /// The environment does not offer this observation mode.
+    #[error("environment `{id}` has no {mode:?} observation")]
+    UnsupportedObsMode {
+        /// Environment id.
+        id: String,
+        /// The mode asked for.
+        mode: ObsMode,
+    },
+    /// A level generator gave up after its documented number of attempts.
+    #[error("level generation for `{id}` failed with seed {seed}: {reason}")]
+    Generation {
+        /// Environment id.
+        id: String,
+        /// The seed that failed.
+        seed: u64,
+        /// What could not be placed.
+        reason: String,
+    },
+}
+
+/// All registered environment ids, in a stable order.
+pub fn registered_ids() -> Vec<&'static str> {
+    // Each env family appends its ids here.
+    Vec::new()
+}
+
+/// Creates the environment registered under `id`, observing in `obs` mode.
+pub fn make(id: &str, obs: ObsMode) -> Result<Box<dyn Env>, EnvError> {
+    // Each env family adds its match arm here.
+    let _ = obs;
+    Err(EnvError::UnknownEnv {
+        id: id.to_string(),
+        known: registered_ids().join(", "),
+    })
+}

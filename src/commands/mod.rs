@@ -1,0 +1,3 @@
+//! One module per `hra` subcommand.
+
+pub mod advantages;

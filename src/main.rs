@@ -1,0 +1,44 @@
+//! `hra`: the command-line front end of the workspace (config resolution, backend dispatch, run IO).
+//!
+//! Each subcommand lives in its own module under `commands/`. Errors are `anyhow` with context; an
+//! [`InputError`] (bad config, file, argument, trace) exits with code 2, any other failure with 1.
+
+mod commands;
+mod input_error;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+pub use input_error::InputError;
+
+#[derive(Parser)]
+#[command(name = "hra", version, about = "Horizon Regularized Advantage: multi-horizon PPO for generalization in RL")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Compute multi-horizon GAE advantages for JSON cases (stdin or a file); prints JSON.
+    Advantages(commands::advantages::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Advantages(args) => commands::advantages::run(args),
+    };
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            if err.downcast_ref::<InputError>().is_some() {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}
