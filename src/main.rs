@@ -3,7 +3,9 @@
 //! Each subcommand lives in its own module under `commands/`. Errors are `anyhow` with context; an
 //! [`InputError`] (bad config, file, argument, trace) exits with code 2, any other failure with 1.
 
+mod backend;
 mod commands;
+mod config;
 mod input_error;
 
 use std::process::ExitCode;
@@ -13,7 +15,11 @@ use clap::{Parser, Subcommand};
 pub use input_error::InputError;
 
 #[derive(Parser)]
-#[command(name = "hra", version, about = "Horizon Regularized Advantage: multi-horizon PPO for generalization in RL")]
+#[command(
+    name = "hra",
+    version,
+    about = "Horizon Regularized Advantage: multi-horizon PPO for generalization in RL"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -23,12 +29,15 @@ struct Cli {
 enum Command {
     /// Compute multi-horizon GAE advantages for JSON cases (stdin or a file); prints JSON.
     Advantages(commands::advantages::Args),
+    /// Train PPO with horizon-regularized advantage from a run config; writes a run directory.
+    Train(commands::train::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Advantages(args) => commands::advantages::run(args),
+        Command::Train(args) => commands::train::run(args),
     };
     match result {
         Ok(code) => code,

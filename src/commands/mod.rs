@@ -1,3 +1,4 @@
 //! One module per `hra` subcommand.
 
 pub mod advantages;
+pub mod train;
