@@ -7,6 +7,13 @@
 
 #![deny(missing_docs)]
 
+pub mod levels;
+pub mod minigrid;
+pub mod vec_env;
+
+pub use levels::{LevelSampler, LevelSplit, LevelStream, SplitMix64};
+pub use vec_env::{EpisodeStats, StepOut, VecEnv, VecEnvConfig};
+
 use thiserror::Error;
 
 /// How an environment renders its observation.
@@ -77,6 +84,19 @@ pub trait Env: Send {
     fn step(&mut self, action: usize) -> Step;
     /// Writes the current observation into `out` (`out.len() == spec().obs_len()`).
     fn observe(&self, out: &mut [u8]);
+    /// Like [`Env::reset`], but reports a level generator that gave up instead of panicking.
+    ///
+    /// The default calls `reset` (for environments whose generation cannot fail). [`VecEnv`] calls
+    /// this one.
+    fn try_reset(&mut self, seed: u64) -> Result<(), EnvError> {
+        self.reset(seed);
+        Ok(())
+    }
+    /// A human-readable text rendering of the current state (MiniGrid: `pprint_grid`), if the
+    /// environment has one. Used by `hra env show`; not for hot paths.
+    fn render_text(&self) -> Option<String> {
+        None
+    }
 }
 
 /// Errors of environment construction and level generation.
@@ -111,18 +131,25 @@ pub enum EnvError {
         /// What could not be placed.
         reason: String,
     },
+    /// A constructor argument is out of range (level ranges, vector sizes, buffer shapes).
+    #[error("invalid configuration: {0}")]
+    InvalidConfig(String),
 }
 
 /// All registered environment ids, in a stable order.
 pub fn registered_ids() -> Vec<&'static str> {
     // Each env family appends its ids here.
-    Vec::new()
+    let mut ids = Vec::new();
+    ids.extend_from_slice(minigrid::IDS);
+    ids
 }
 
 /// Creates the environment registered under `id`, observing in `obs` mode.
 pub fn make(id: &str, obs: ObsMode) -> Result<Box<dyn Env>, EnvError> {
     // Each env family adds its match arm here.
-    let _ = obs;
+    if minigrid::IDS.contains(&id) {
+        return Ok(Box::new(minigrid::MiniGrid::new(id, obs)?));
+    }
     Err(EnvError::UnknownEnv {
         id: id.to_string(),
         known: registered_ids().join(", "),

@@ -1,0 +1,81 @@
+//! Bit-exact ports of MiniGrid's MultiRoom and FourRooms (minigrid 3.2.0), per
+//! `shared/docs/minigrid.md`.
+//!
+//! | id | grid | rooms | room side | max_steps |
+//! |---|---|---|---|---|
+//! | `MiniGrid-MultiRoom-N2-S4-v0` | 25×25 | 2 | 4 | 40 |
+//! | `MiniGrid-MultiRoom-N4-S5-v0` | 25×25 | **6** (minigrid 3.2's registration) | 4..5 | 120 |
+//! | `MiniGrid-MultiRoom-N4-S5-v1` | 25×25 | 4 | 4..5 | 80 |
+//! | `MiniGrid-MultiRoom-N6-v0` | 25×25 | 6 | 4..10 | 120 |
+//! | `MiniGrid-FourRooms-v0` | 19×19 | 4 | 9 | 100 |
+//!
+//! `reset(seed)` builds exactly the level of Python's `env.reset(seed=seed)`: the generators draw
+//! from a numpy-compatible `Generator(PCG64(SeedSequence(seed)))` ([`NumpyRng`], §9) in the same
+//! order as minigrid (§8).
+//!
+//! # Actions (`Discrete(7)`, §5)
+//! 0 turn left, 1 turn right, 2 forward, 3 pickup, 4 drop, 5 toggle (front cell), 6 done (no-op).
+//!
+//! # Observation
+//! - [`ObsMode::Symbolic`](crate::ObsMode::Symbolic): the egocentric 7×7 view (§6) as
+//!   `[7, 7, 3]` u8 **HWC**: byte `(vy * 7 + vx) * 3 + c` holds channel c (object, colour, state)
+//!   of view cell `(vx, vy)`, where `vx` runs left to right and `vy` from the farthest row (0) to
+//!   the agent's row (6); the agent is at `(3, 6)`. This is numpy's `obs["image"]` transposed (numpy
+//!   is `[vx][vy][c]`), so both observation modes share one row/column convention;
+//!   [`MiniGrid::observe_numpy_image`] writes numpy's layout. Unseen cells are `(0, 0, 0)`.
+//! - [`ObsMode::Rgb`](crate::ObsMode::Rgb): `RGBImgPartialObsWrapper(tile_size=8)`, `[56, 56, 3]`
+//!   HWC, bit-exact (§7).
+//! - The agent's direction (`obs["direction"]`) is [`MiniGrid::agent_dir`].
+//!
+//! # Reward
+//! `1 - 0.9 * (step_count / max_steps)` in f64 when the agent steps onto the goal, else 0 (§5).
+//!
+//! # Termination
+//! Stepping onto the goal (or lava).
+//!
+//! # Truncation
+//! `step_count >= max_steps`, independent of termination: a success on the last step sets both.
+//!
+//! After either, [`Env::step`](crate::Env::step) panics until the next reset (Python would keep
+//! stepping; the vector env resets instead, see [`VecEnv`](crate::VecEnv)).
+
+mod env;
+mod grid;
+mod layouts;
+mod objects;
+pub mod render;
+mod rng;
+pub mod trace;
+
+pub use env::{Action, Generator, Layout, MiniGrid, Room};
+pub use grid::Grid;
+pub use layouts::{FourRooms, MAX_ROOM_LAYOUT_ATTEMPTS, MultiRoom};
+pub use objects::{Color, ContentsId, Obj, object_idx, state_idx};
+pub use render::Atlas;
+pub use rng::{NumpyRng, SeedSequence};
+
+/// Max `place_obj` tries before generation gives up (Python: unbounded). A room interior always
+/// has free cells, so hitting it means a broken layout, not bad luck.
+pub const MAX_PLACE_TRIES: u32 = 100_000;
+
+/// The registered MiniGrid ids, in a stable order.
+pub const IDS: &[&str] = &[
+    "MiniGrid-MultiRoom-N2-S4-v0",
+    "MiniGrid-MultiRoom-N4-S5-v0",
+    "MiniGrid-MultiRoom-N4-S5-v1",
+    "MiniGrid-MultiRoom-N6-v0",
+    "MiniGrid-FourRooms-v0",
+];
+
+/// The layout registered under `id` (minigrid.md §1).
+pub fn layout(id: &str) -> Option<std::sync::Arc<dyn Layout>> {
+    use std::sync::Arc;
+    Some(match id {
+        "MiniGrid-MultiRoom-N2-S4-v0" => Arc::new(MultiRoom::new(2, 2, 4)),
+        "MiniGrid-MultiRoom-N4-S5-v0" => Arc::new(MultiRoom::new(6, 6, 5)),
+        "MiniGrid-MultiRoom-N4-S5-v1" => Arc::new(MultiRoom::new(4, 4, 5)),
+        "MiniGrid-MultiRoom-N6-v0" => Arc::new(MultiRoom::new(6, 6, 10)),
+        "MiniGrid-FourRooms-v0" => Arc::new(FourRooms),
+        _ => return None,
+    })
+}

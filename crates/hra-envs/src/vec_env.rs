@@ -1,0 +1,352 @@
+//! [`VecEnv`]: N environments stepped together into caller-owned buffers.
+//!
+//! # Buffers (index letter n = env)
+//! Every buffer is owned by the caller and reused across steps; `VecEnv` allocates nothing per
+//! step (finished-episode records go into a `Vec` whose capacity is reserved up front and only
+//! grows if the caller never drains it).
+//! - `obs`: `[N, obs_len]` u8, env `n`'s observation at `n * obs_len ..`.
+//! - `rewards`: `[N]` f32; `terminated`, `truncated`: `[N]` bool, kept apart.
+//! - `final_obs`: `[N, obs_len]` u8, see below.
+//!
+//! # Auto-reset (same step)
+//! When env `n` ends an episode in `step` (`terminated || truncated`):
+//! 1. `rewards[n]`, `terminated[n]`, `truncated[n]` describe the transition that ended it;
+//! 2. the true last observation of the episode is written to row `n` of `final_obs` (use it to
+//!    bootstrap `V(s_T)` when `truncated[n] && !terminated[n]`);
+//! 3. the env is reset at once to the next level of its [`LevelStream`], and row `n` of `obs`
+//!    holds the first observation of the new episode, which is what the policy acts on next.
+//!
+//! Rows of `final_obs` whose env did not finish are left untouched. This differs from gymnasium
+//! 1.x's default NEXT_STEP mode (minigrid.md §5), where the reset happens on the following call
+//! and costs one dummy transition; here no transition is wasted and none is fake.
+//!
+//! # Threads
+//! With `threads > 1` and enough envs (`num_envs >= threads * min_envs_per_thread`) the envs are
+//! split into `threads` contiguous chunks stepped in parallel on a private rayon pool; otherwise
+//! they are stepped in order on the calling thread. Each env only touches its own state and rows,
+//! so results are bit-identical for every thread count.
+//!
+//! # Levels
+//! Env `n` draws its reset seeds from `config.levels.stream(config.seed, n)`; see
+//! [`crate::levels`].
+
+use rayon::prelude::*;
+
+use crate::levels::{LevelSampler, LevelStream};
+use crate::{Env, EnvError, EnvSpec, ObsMode};
+
+/// How to build a [`VecEnv`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct VecEnvConfig {
+    /// Registered env id (see [`crate::registered_ids`]).
+    pub env_id: String,
+    /// Observation mode of every env.
+    pub obs_mode: ObsMode,
+    /// Number of envs N (> 0).
+    pub num_envs: usize,
+    /// Run seed; every env's level stream derives from it.
+    pub seed: u64,
+    /// Which levels to play.
+    pub levels: LevelSampler,
+    /// Worker threads: 1 = step on the calling thread, 0 = rayon's default (one per core).
+    pub threads: usize,
+    /// Step in parallel only when every thread gets at least this many envs.
+    pub min_envs_per_thread: usize,
+}
+
+impl VecEnvConfig {
+    /// N envs of `env_id` on unbounded train levels, one thread, `min_envs_per_thread = 8`.
+    pub fn new(env_id: &str, obs_mode: ObsMode, num_envs: usize, seed: u64) -> Self {
+        Self {
+            env_id: env_id.to_string(),
+            obs_mode,
+            num_envs,
+            seed,
+            levels: LevelSampler::train(0, 0).expect("0..2^63 is a valid train range"),
+            threads: 1,
+            min_envs_per_thread: 8,
+        }
+    }
+}
+
+/// Statistics of one finished episode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EpisodeStats {
+    /// Which env (0..N) played it.
+    pub env_index: usize,
+    /// The level (reset seed) it was played on.
+    pub level: u64,
+    /// Undiscounted sum of rewards (f64, summed in step order).
+    pub episode_return: f64,
+    /// Number of steps.
+    pub length: u32,
+    /// It ended by termination (goal, death).
+    pub terminated: bool,
+    /// It ended by the time limit (both flags can be set: MiniGrid success on the last step).
+    pub truncated: bool,
+}
+
+/// Caller-owned output buffers of [`VecEnv::step`]; see the [module docs](self) for shapes.
+#[derive(Debug)]
+pub struct StepOut<'a> {
+    /// `[N, obs_len]`: observation after the step (first observation of the next episode where
+    /// the env auto-reset).
+    pub obs: &'a mut [u8],
+    /// `[N]`: reward of the transition.
+    pub rewards: &'a mut [f32],
+    /// `[N]`: the episode terminated (do not bootstrap).
+    pub terminated: &'a mut [bool],
+    /// `[N]`: the episode was truncated by the time limit (bootstrap from `final_obs`).
+    pub truncated: &'a mut [bool],
+    /// `[N, obs_len]`: the true last observation of episodes that ended this step.
+    pub final_obs: &'a mut [u8],
+}
+
+struct Slot {
+    index: usize,
+    env: Box<dyn Env>,
+    levels: LevelStream,
+    level: u64,
+    episode_return: f64,
+    length: u32,
+    finished: Option<EpisodeStats>,
+}
+
+impl Slot {
+    fn start(&mut self) -> Result<(), EnvError> {
+        self.level = self.levels.next();
+        self.env.try_reset(self.level)?;
+        self.episode_return = 0.0;
+        self.length = 0;
+        Ok(())
+    }
+}
+
+/// N environments stepped together. See the [module docs](self) for buffers and auto-reset.
+pub struct VecEnv {
+    spec: EnvSpec,
+    slots: Vec<Slot>,
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+    min_envs_per_thread: usize,
+    episodes: Vec<EpisodeStats>,
+}
+
+impl std::fmt::Debug for VecEnv {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("VecEnv")
+            .field("spec", &self.spec)
+            .field("num_envs", &self.slots.len())
+            .field("threads", &self.threads)
+            .finish_non_exhaustive()
+    }
+}
+
+impl VecEnv {
+    /// Builds the envs with [`crate::make`] and resets each to the first level of its stream.
+    pub fn new(config: &VecEnvConfig) -> Result<Self, EnvError> {
+        if config.num_envs == 0 {
+            return Err(EnvError::InvalidConfig("num_envs must be at least 1".into()));
+        }
+        let envs = (0..config.num_envs)
+            .map(|_| crate::make(&config.env_id, config.obs_mode))
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::from_envs(envs, config)
+    }
+
+    /// Like [`new`](Self::new) with envs built by the caller (all with the same spec);
+    /// `config.env_id`, `obs_mode` and `num_envs` are ignored.
+    pub fn from_envs(envs: Vec<Box<dyn Env>>, config: &VecEnvConfig) -> Result<Self, EnvError> {
+        let Some(first) = envs.first() else {
+            return Err(EnvError::InvalidConfig("a VecEnv needs at least one env".into()));
+        };
+        let spec = first.spec().clone();
+        if let Some(other) = envs.iter().find(|e| e.spec() != &spec) {
+            return Err(EnvError::InvalidConfig(format!(
+                "all envs of a VecEnv must share one spec; got {:?} and {:?}",
+                spec,
+                other.spec()
+            )));
+        }
+        let threads = if config.threads == 0 {
+            rayon::current_num_threads()
+        } else {
+            config.threads
+        };
+        let pool = if threads > 1 {
+            Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .thread_name(|i| format!("hra-vecenv-{i}"))
+                    .build()
+                    .map_err(|e| EnvError::InvalidConfig(format!("rayon pool: {e}")))?,
+            )
+        } else {
+            None
+        };
+        let mut slots = envs
+            .into_iter()
+            .enumerate()
+            .map(|(n, env)| Slot {
+                index: n,
+                env,
+                levels: config.levels.stream(config.seed, n as u64),
+                level: 0,
+                episode_return: 0.0,
+                length: 0,
+                finished: None,
+            })
+            .collect::<Vec<_>>();
+        for slot in &mut slots {
+            slot.start()?;
+        }
+        let episodes = Vec::with_capacity(slots.len() * 4);
+        Ok(Self {
+            spec,
+            slots,
+            pool,
+            threads,
+            min_envs_per_thread: config.min_envs_per_thread.max(1),
+            episodes,
+        })
+    }
+
+    /// Spec shared by all envs.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// N.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Bytes of one env's observation.
+    pub fn obs_len(&self) -> usize {
+        self.spec.obs_len()
+    }
+
+    /// Worker threads used when stepping in parallel.
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Level each env is currently playing.
+    pub fn level(&self, env_index: usize) -> u64 {
+        self.slots[env_index].level
+    }
+
+    /// Writes every env's current observation into `obs` (`[N, obs_len]`). Call once after
+    /// construction to get the first observations.
+    ///
+    /// # Panics
+    /// If `obs.len() != N * obs_len`.
+    pub fn observe(&self, obs: &mut [u8]) {
+        let len = self.obs_len();
+        assert_eq!(obs.len(), self.slots.len() * len, "obs must be [N, obs_len]");
+        for (slot, row) in self.slots.iter().zip(obs.chunks_exact_mut(len)) {
+            slot.env.observe(row);
+        }
+    }
+
+    /// Starts a new episode in every env (next level of each stream, unfinished episodes are
+    /// dropped without stats) and writes the observations into `obs`.
+    pub fn reset(&mut self, obs: &mut [u8]) -> Result<(), EnvError> {
+        for slot in &mut self.slots {
+            slot.start()?;
+        }
+        self.observe(obs);
+        Ok(())
+    }
+
+    /// Steps env `n` with `actions[n]` for every n, auto-resetting finished envs (module docs).
+    ///
+    /// # Panics
+    /// If a buffer has the wrong length, or an action is out of range for the env.
+    pub fn step(&mut self, actions: &[usize], out: StepOut<'_>) -> Result<(), EnvError> {
+        let n = self.slots.len();
+        let len = self.obs_len();
+        assert_eq!(actions.len(), n, "actions must be [N]");
+        assert_eq!(out.obs.len(), n * len, "obs must be [N, obs_len]");
+        assert_eq!(out.final_obs.len(), n * len, "final_obs must be [N, obs_len]");
+        assert_eq!(out.rewards.len(), n, "rewards must be [N]");
+        assert_eq!(out.terminated.len(), n, "terminated must be [N]");
+        assert_eq!(out.truncated.len(), n, "truncated must be [N]");
+
+        let parallel = self.pool.is_some() && n >= self.threads * self.min_envs_per_thread;
+        if let (true, Some(pool)) = (parallel, &self.pool) {
+            let chunk = n.div_ceil(self.threads);
+            let slots = &mut self.slots;
+            pool.install(|| {
+                slots
+                    .par_chunks_mut(chunk)
+                    .zip(actions.par_chunks(chunk))
+                    .zip(out.obs.par_chunks_mut(chunk * len))
+                    .zip(out.final_obs.par_chunks_mut(chunk * len))
+                    .zip(out.rewards.par_chunks_mut(chunk))
+                    .zip(out.terminated.par_chunks_mut(chunk))
+                    .zip(out.truncated.par_chunks_mut(chunk))
+                    .try_for_each(|((((((s, a), o), f), r), te), tr)| {
+                        step_chunk(s, a, o, f, r, te, tr, len)
+                    })
+            })?;
+        } else {
+            step_chunk(
+                &mut self.slots,
+                actions,
+                out.obs,
+                out.final_obs,
+                out.rewards,
+                out.terminated,
+                out.truncated,
+                len,
+            )?;
+        }
+        for slot in &mut self.slots {
+            if let Some(stats) = slot.finished.take() {
+                self.episodes.push(stats);
+            }
+        }
+        Ok(())
+    }
+
+    /// Removes and returns the episodes finished since the last call, in (step, env) order.
+    pub fn drain_episodes(&mut self) -> std::vec::Drain<'_, EpisodeStats> {
+        self.episodes.drain(..)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn step_chunk(
+    slots: &mut [Slot],
+    actions: &[usize],
+    obs: &mut [u8],
+    final_obs: &mut [u8],
+    rewards: &mut [f32],
+    terminated: &mut [bool],
+    truncated: &mut [bool],
+    len: usize,
+) -> Result<(), EnvError> {
+    for (i, slot) in slots.iter_mut().enumerate() {
+        let step = slot.env.step(actions[i]);
+        slot.episode_return += step.reward;
+        slot.length += 1;
+        rewards[i] = step.reward as f32;
+        terminated[i] = step.terminated;
+        truncated[i] = step.truncated;
+        if step.done() {
+            slot.env.observe(&mut final_obs[i * len..(i + 1) * len]);
+            slot.finished = Some(EpisodeStats {
+                env_index: slot.index,
+                level: slot.level,
+                episode_return: slot.episode_return,
+                length: slot.length,
+                terminated: step.terminated,
+                truncated: step.truncated,
+            });
+            slot.start()?;
+        }
+        slot.env.observe(&mut obs[i * len..(i + 1) * len]);
+    }
+    Ok(())
+}
