@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use super::grid::Grid;
 use super::objects::{CODE_EMPTY, OPAQUE, Obj, code, object_idx};
-use super::render::Atlas;
+use super::render::{Atlas, POV_RGB_LEN};
 use super::rng::NumpyRng;
 use crate::{Env, EnvError, EnvSpec, ObsMode, Step};
 
@@ -17,8 +17,6 @@ const VIEW_CELLS: usize = VIEW * VIEW;
 const AGENT_CELL: usize = 6 * VIEW + 3;
 /// RGB tile size of the agent view (`RGBImgPartialObsWrapper` default).
 const TILE: usize = 8;
-/// Bytes of the 56×56×3 agent view.
-const RGB_LEN: usize = VIEW * TILE * VIEW * TILE * 3;
 
 /// `DIR_TO_VEC` (§4).
 const DIR_TO_VEC: [(i32, i32); 4] = [(1, 0), (0, 1), (-1, 0), (0, -1)];
@@ -521,7 +519,7 @@ impl MiniGrid {
     }
 
     fn observe_rgb(&self, out: &mut [u8]) {
-        let out: &mut [u8; RGB_LEN] = out
+        let out: &mut [u8; POV_RGB_LEN] = out
             .try_into()
             .expect("RGB observation buffer must be 56*56*3 bytes");
         let atlas = Atlas::tile8();
@@ -535,17 +533,7 @@ impl MiniGrid {
             let agent = (k == AGENT_CELL).then_some(3);
             *t = atlas.index(enc, agent, seen);
         }
-        const ROW: usize = TILE * 3;
-        for vy in 0..VIEW {
-            for py in 0..TILE {
-                let dst_row = (vy * TILE + py) * VIEW * ROW;
-                for vx in 0..VIEW {
-                    let src = &atlas.pixels(tiles[vy * VIEW + vx])[py * ROW..(py + 1) * ROW];
-                    let d = dst_row + vx * ROW;
-                    out[d..d + ROW].copy_from_slice(src);
-                }
-            }
-        }
+        super::render::blit_pov(atlas, &tiles, out);
     }
 
     /// Full-grid render (`RGBImgObsWrapper` / `env.render()`, §7): `(height * ts) × (width * ts)`

@@ -310,6 +310,49 @@ impl Atlas {
     }
 }
 
+/// Side of the agent view in cells.
+const VIEW: usize = 7;
+/// Bytes of one 56×56×3 agent view at tile 8.
+pub const POV_RGB_LEN: usize = VIEW * 8 * VIEW * 8 * 3;
+
+/// Copies the 49 tiles `tiles[vy * 7 + vx]` of the tile-8 atlas into the 56×56×3 frame `out`.
+#[inline]
+pub(crate) fn blit_pov(atlas: &Atlas, tiles: &[usize; VIEW * VIEW], out: &mut [u8; POV_RGB_LEN]) {
+    const ROW: usize = 8 * 3;
+    for vy in 0..VIEW {
+        for py in 0..8 {
+            let dst_row = (vy * 8 + py) * VIEW * ROW;
+            for vx in 0..VIEW {
+                let src = &atlas.pixels(tiles[vy * VIEW + vx])[py * ROW..(py + 1) * ROW];
+                let d = dst_row + vx * ROW;
+                out[d..d + ROW].copy_from_slice(src);
+            }
+        }
+    }
+}
+
+/// `RGBImgPartialObsWrapper` output (§7) as the pure function of the symbolic image it is:
+/// `image` in numpy layout (`[vx][vy][c]`, 147 bytes), `out` the 56×56×3 frame. Unseen cells are
+/// plain empty tiles, seen cells highlighted, the agent's cell carries the upward triangle.
+///
+/// # Panics
+/// If `image.len() != 147` or `out.len() != 56 * 56 * 3`.
+pub fn pov_from_image(image: &[u8], out: &mut [u8]) {
+    assert_eq!(image.len(), VIEW * VIEW * 3, "image must be 7*7*3");
+    let out: &mut [u8; POV_RGB_LEN] = out.try_into().expect("out must be 56*56*3");
+    let atlas = Atlas::tile8();
+    let mut tiles = [0usize; VIEW * VIEW];
+    for vx in 0..VIEW {
+        for vy in 0..VIEW {
+            let o = (vx * VIEW + vy) * 3;
+            let enc = [image[o], image[o + 1], image[o + 2]];
+            let agent = (vx == 3 && vy == 6).then_some(3);
+            tiles[vy * VIEW + vx] = atlas.index(enc, agent, enc[0] != object_idx::UNSEEN);
+        }
+    }
+    blit_pov(atlas, &tiles, out);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
