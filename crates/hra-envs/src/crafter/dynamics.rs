@@ -2,11 +2,11 @@
 //! balancing (§8) and daylight (§9), as methods on [`World`].
 
 use super::rules::{
-    collect_rule, creature, daylight, life, Achievement, Action, Balanced, Dir, Item, Material, PlaceResult,
-    BALANCE, BALANCE_PERIOD, BARE_HAND_DAMAGE, COW_FOOD, ITEM_MAX, MAKE, PLACE, PLANT_FOOD, SWORD_DAMAGE,
-    UPDATE_RADIUS,
+    Achievement, Action, BALANCE, BALANCE_PERIOD, BARE_HAND_DAMAGE, Balanced, COW_FOOD, Dir,
+    ITEM_MAX, Item, MAKE, Material, PLACE, PLANT_FOOD, PlaceResult, SWORD_DAMAGE, UPDATE_RADIUS,
+    collect_rule, creature, daylight, life,
 };
-use super::world::{chunk_bounds, chunk_of, l1, Object, ObjectKind, World, CHUNK_COUNT};
+use super::world::{CHUNK_COUNT, Object, ObjectKind, World, chunk_bounds, chunk_of, l1};
 
 /// `sign` of an integer as −1, 0 or 1.
 #[inline]
@@ -19,7 +19,11 @@ fn sign(v: i32) -> i32 {
 #[inline]
 pub fn toward(from: (i32, i32), target: (i32, i32), long_axis: bool) -> (i32, i32) {
     let (dx, dy) = (target.0 - from.0, target.1 - from.1);
-    let use_x = if long_axis { dx.abs() > dy.abs() } else { dx.abs() <= dy.abs() };
+    let use_x = if long_axis {
+        dx.abs() > dy.abs()
+    } else {
+        dx.abs() <= dy.abs()
+    };
     if use_x { (sign(dx), 0) } else { (0, sign(dy)) }
 }
 
@@ -33,7 +37,9 @@ impl World {
         // 3. Objects in the snapshot, creation order, within L1 < 18 of the player (at that moment).
         let snapshot = self.slot_count();
         for slot in 0..snapshot {
-            let Some(obj) = self.object(slot) else { continue };
+            let Some(obj) = self.object(slot) else {
+                continue;
+            };
             if l1(obj.pos, self.player_pos()) >= UPDATE_RADIUS {
                 continue;
             }
@@ -128,7 +134,9 @@ impl World {
 
     fn player_do_object(&mut self, slot: usize) {
         let damage = self.damage();
-        let Some(obj) = self.object_mut(slot) else { return };
+        let Some(obj) = self.object_mut(slot) else {
+            return;
+        };
         match obj.kind {
             ObjectKind::Zombie => {
                 obj.health -= damage;
@@ -166,7 +174,9 @@ impl World {
         if material == Material::Water {
             self.player.thirst = 0.0;
         }
-        let Some(rule) = collect_rule(material) else { return };
+        let Some(rule) = collect_rule(material) else {
+            return;
+        };
         if let Some(tool) = rule.requires
             && self.player.get(tool) < 1
         {
@@ -182,7 +192,9 @@ impl World {
     }
 
     fn player_place(&mut self, action: Action, target: (i32, i32)) {
-        let Some(rule) = PLACE.iter().find(|r| r.action == action) else { return };
+        let Some(rule) = PLACE.iter().find(|r| r.action == action) else {
+            return;
+        };
         if self.object_at(target).is_some() {
             return;
         }
@@ -213,11 +225,17 @@ impl World {
     }
 
     fn player_make(&mut self, action: Action, pos: (i32, i32)) {
-        let Some(rule) = MAKE.iter().find(|r| r.action == action) else { return };
+        let Some(rule) = MAKE.iter().find(|r| r.action == action) else {
+            return;
+        };
         if !rule.nearby.iter().all(|&m| self.nearby_has(pos, m)) {
             return;
         }
-        if rule.consumes.iter().any(|&(item, n)| self.player.get(item) < n) {
+        if rule
+            .consumes
+            .iter()
+            .any(|&(item, n)| self.player.get(item) < n)
+        {
             return;
         }
         for &(item, n) in rule.consumes {
@@ -231,12 +249,20 @@ impl World {
     fn update_life_stats(&mut self) {
         let p = &mut self.player;
         let sleeping = p.sleeping;
-        p.hunger += if sleeping { life::HUNGER_ASLEEP } else { life::HUNGER_AWAKE };
+        p.hunger += if sleeping {
+            life::HUNGER_ASLEEP
+        } else {
+            life::HUNGER_AWAKE
+        };
         if p.hunger > life::HUNGER_LIMIT {
             p.hunger = 0.0;
             p.inventory[Item::Food as usize] -= 1;
         }
-        p.thirst += if sleeping { life::THIRST_ASLEEP } else { life::THIRST_AWAKE };
+        p.thirst += if sleeping {
+            life::THIRST_ASLEEP
+        } else {
+            life::THIRST_AWAKE
+        };
         if p.thirst > life::THIRST_LIMIT {
             p.thirst = 0.0;
             p.inventory[Item::Drink as usize] -= 1;
@@ -260,11 +286,21 @@ impl World {
     fn regen_or_degen(&mut self) {
         let p = &mut self.player;
         let sleeping = p.sleeping;
-        let needs_met = p.get(Item::Food) > 0 && p.get(Item::Drink) > 0 && (p.get(Item::Energy) > 0 || sleeping);
+        let needs_met = p.get(Item::Food) > 0
+            && p.get(Item::Drink) > 0
+            && (p.get(Item::Energy) > 0 || sleeping);
         if needs_met {
-            p.recover += if sleeping { life::RECOVER_MET_ASLEEP } else { life::RECOVER_MET_AWAKE };
+            p.recover += if sleeping {
+                life::RECOVER_MET_ASLEEP
+            } else {
+                life::RECOVER_MET_AWAKE
+            };
         } else {
-            p.recover -= if sleeping { life::RECOVER_UNMET_ASLEEP } else { life::RECOVER_UNMET_AWAKE };
+            p.recover -= if sleeping {
+                life::RECOVER_UNMET_ASLEEP
+            } else {
+                life::RECOVER_UNMET_AWAKE
+            };
         }
         if p.recover > life::RECOVER_LIMIT {
             p.recover = 0.0;
@@ -299,10 +335,14 @@ impl World {
 
     fn update_zombie(&mut self, slot: usize) {
         // Copies taken before a possible self-removal: a dying zombie still attacks (§3 quirk).
-        let Some((mut pos, cooldown)) = self.object(slot).map(|o| (o.pos, o.counter)) else { return };
+        let Some((mut pos, cooldown)) = self.object(slot).map(|o| (o.pos, o.counter)) else {
+            return;
+        };
         self.remove_if_dead(slot);
         let player = self.player_pos();
-        if l1(pos, player) <= creature::ZOMBIE_CHASE_DIST && self.rng.chance(creature::ZOMBIE_CHASE_PROB) {
+        if l1(pos, player) <= creature::ZOMBIE_CHASE_DIST
+            && self.rng.chance(creature::ZOMBIE_CHASE_PROB)
+        {
             let long = self.rng.chance(creature::ZOMBIE_LONG_AXIS_PROB);
             let d = toward(pos, player, long);
             self.try_move(slot, d, Material::creature_walkable);
@@ -320,7 +360,11 @@ impl World {
                     o.counter -= 1;
                 }
             } else {
-                let damage = if sleeping { creature::ZOMBIE_SLEEP_DAMAGE } else { creature::ZOMBIE_DAMAGE };
+                let damage = if sleeping {
+                    creature::ZOMBIE_SLEEP_DAMAGE
+                } else {
+                    creature::ZOMBIE_DAMAGE
+                };
                 let h = self.player.health();
                 self.player.set_health(h - damage);
                 if let Some(o) = self.object_mut(slot) {
@@ -358,7 +402,9 @@ impl World {
                     o.counter = creature::SKELETON_RELOAD;
                 }
             }
-        } else if d <= creature::SKELETON_APPROACH_DIST && self.rng.chance(creature::SKELETON_APPROACH_PROB) {
+        } else if d <= creature::SKELETON_APPROACH_DIST
+            && self.rng.chance(creature::SKELETON_APPROACH_PROB)
+        {
             let long = self.rng.chance(creature::SKELETON_LONG_AXIS_PROB);
             let t = toward(pos, player, long);
             self.try_move(slot, t, Material::creature_walkable);
@@ -394,14 +440,21 @@ impl World {
     }
 
     fn update_plant(&mut self, slot: usize) {
-        let Some(obj) = self.object_mut(slot) else { return };
+        let Some(obj) = self.object_mut(slot) else {
+            return;
+        };
         obj.counter += 1;
         let pos = obj.pos;
         let eaten = Dir::ALL.iter().any(|dir| {
             let d = dir.delta();
             self.object_at((pos.0 + d.0, pos.1 + d.1))
                 .and_then(|s| self.object(s))
-                .is_some_and(|o| matches!(o.kind, ObjectKind::Zombie | ObjectKind::Skeleton | ObjectKind::Cow))
+                .is_some_and(|o| {
+                    matches!(
+                        o.kind,
+                        ObjectKind::Zombie | ObjectKind::Skeleton | ObjectKind::Cow
+                    )
+                })
         });
         if eaten && let Some(o) = self.object_mut(slot) {
             o.health -= 1;
@@ -458,7 +511,11 @@ impl World {
                 .filter(|(_, o)| o.kind == kind && chunk_of(o.pos) == c)
                 .map(|(s, o)| (s, o.pos))
                 .collect();
-            debug_assert_eq!(members.len() as i32, n, "chunk counts are stale for kind {k}");
+            debug_assert_eq!(
+                members.len() as i32,
+                n,
+                "chunk counts are stale for kind {k}"
+            );
             if members.is_empty() {
                 return;
             }

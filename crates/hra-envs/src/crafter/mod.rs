@@ -49,7 +49,7 @@ pub mod worldgen;
 use crate::{Env, EnvError, EnvSpec, ObsMode, Step};
 
 pub use rng::Rng;
-pub use rules::{Achievement, Action, Item, Material, ACHIEVEMENT_NAMES, ITEM_NAMES};
+pub use rules::{ACHIEVEMENT_NAMES, Achievement, Action, ITEM_NAMES, Item, Material};
 pub use world::{Object, ObjectKind, World};
 
 /// Registered id with rewards (§11).
@@ -72,7 +72,11 @@ pub struct CrafterConfig {
 
 impl Default for CrafterConfig {
     fn default() -> Self {
-        Self { reward: true, obs: ObsMode::Rgb, max_steps: rules::MAX_STEPS }
+        Self {
+            reward: true,
+            obs: ObsMode::Rgb,
+            max_steps: rules::MAX_STEPS,
+        }
     }
 }
 
@@ -92,7 +96,11 @@ pub struct Crafter {
 impl Crafter {
     /// An environment with `config`; call [`Env::reset`] before stepping.
     pub fn new(config: CrafterConfig) -> Self {
-        let id = if config.reward { CRAFTER_ID } else { CRAFTER_NO_REWARD_ID };
+        let id = if config.reward {
+            CRAFTER_ID
+        } else {
+            CRAFTER_NO_REWARD_ID
+        };
         let obs_shape = match config.obs {
             ObsMode::Rgb => [render::OBS_SIZE, render::OBS_SIZE, 3],
             ObsMode::Symbolic => render::SYMBOLIC_SHAPE,
@@ -122,10 +130,17 @@ impl Crafter {
             CRAFTER_ID => true,
             CRAFTER_NO_REWARD_ID => false,
             _ => {
-                return Err(EnvError::UnknownEnv { id: id.to_string(), known: IDS.join(", ") });
+                return Err(EnvError::UnknownEnv {
+                    id: id.to_string(),
+                    known: IDS.join(", "),
+                });
             }
         };
-        Ok(Self::new(CrafterConfig { reward, obs, ..CrafterConfig::default() }))
+        Ok(Self::new(CrafterConfig {
+            reward,
+            obs,
+            ..CrafterConfig::default()
+        }))
     }
 
     /// Starts an episode on a caller-built world (scripted tests): the bookkeeping is reset and the
@@ -214,16 +229,27 @@ impl Env for Crafter {
 
     /// One step of §4. Panics if the episode has ended or `action >= 17`.
     fn step(&mut self, action: usize) -> Step {
-        assert!(!self.done, "Crafter::step called after the episode ended; call reset first");
-        let action = Action::from_index(action)
-            .unwrap_or_else(|| panic!("Crafter action {action} out of range (0..{})", Action::COUNT));
+        assert!(
+            !self.done,
+            "Crafter::step called after the episode ended; call reset first"
+        );
+        let action = Action::from_index(action).unwrap_or_else(|| {
+            panic!(
+                "Crafter action {action} out of range (0..{})",
+                Action::COUNT
+            )
+        });
         self.world.step(action);
         // §11: health difference / 10, plus 1 if anything was unlocked for the first time.
         let health = self.world.player.health();
         let mut reward = f64::from(health - self.last_health) / 10.0;
         self.last_health = health;
         let mut new_unlock = false;
-        for (u, &count) in self.unlocked.iter_mut().zip(self.world.player.achievements.iter()) {
+        for (u, &count) in self
+            .unlocked
+            .iter_mut()
+            .zip(self.world.player.achievements.iter())
+        {
             if count > 0 && !*u {
                 *u = true;
                 new_unlock = true;
@@ -236,7 +262,11 @@ impl Env for Crafter {
         let terminated = health <= 0;
         let truncated = !terminated && self.world.step >= self.config.max_steps;
         self.done = terminated || truncated;
-        Step { reward: if self.config.reward { reward } else { 0.0 }, terminated, truncated }
+        Step {
+            reward: if self.config.reward { reward } else { 0.0 },
+            terminated,
+            truncated,
+        }
     }
 
     fn observe(&self, out: &mut [u8]) {
@@ -261,7 +291,10 @@ pub fn crafter_score(success_rates_percent: &[f64]) -> f64 {
     if success_rates_percent.is_empty() {
         return 0.0;
     }
-    let mean = success_rates_percent.iter().map(|s| (1.0 + s).ln()).sum::<f64>()
+    let mean = success_rates_percent
+        .iter()
+        .map(|s| (1.0 + s).ln())
+        .sum::<f64>()
         / success_rates_percent.len() as f64;
     mean.exp() - 1.0
 }

@@ -160,17 +160,32 @@ impl OpenSimplex {
                 let (x0, x1, dx_0, dx_1) = if c & 1 == 0 {
                     (xsb, xsb - 1, dx0 - 2.0 * SQUISH, dx0 + 1.0 - SQUISH)
                 } else {
-                    (xsb + 1, xsb + 1, dx0 - 1.0 - 2.0 * SQUISH, dx0 - 1.0 - SQUISH)
+                    (
+                        xsb + 1,
+                        xsb + 1,
+                        dx0 - 1.0 - 2.0 * SQUISH,
+                        dx0 - 1.0 - SQUISH,
+                    )
                 };
                 let (y0, y1, dy_0, dy_1) = if c & 2 == 0 {
                     (ysb, ysb - 1, dy0 - 2.0 * SQUISH, dy0 + 1.0 - SQUISH)
                 } else {
-                    (ysb + 1, ysb + 1, dy0 - 1.0 - 2.0 * SQUISH, dy0 - 1.0 - SQUISH)
+                    (
+                        ysb + 1,
+                        ysb + 1,
+                        dy0 - 1.0 - 2.0 * SQUISH,
+                        dy0 - 1.0 - SQUISH,
+                    )
                 };
                 let (z0, z1, dz_0, dz_1) = if c & 4 == 0 {
                     (zsb, zsb - 1, dz0 - 2.0 * SQUISH, dz0 + 1.0 - SQUISH)
                 } else {
-                    (zsb + 1, zsb + 1, dz0 - 1.0 - 2.0 * SQUISH, dz0 - 1.0 - SQUISH)
+                    (
+                        zsb + 1,
+                        zsb + 1,
+                        dz0 - 1.0 - 2.0 * SQUISH,
+                        dz0 - 1.0 - SQUISH,
+                    )
                 };
                 (xsv0, ysv0, zsv0, dxe0, dye0, dze0) = (x0, y0, z0, dx_0, dy_0, dz_0);
                 (xsv1, ysv1, zsv1, dxe1, dye1, dze1) = (x1, y1, z1, dx_1, dy_1, dz_1);
@@ -203,7 +218,12 @@ impl OpenSimplex {
             if wins < a_score || wins < b_score {
                 let c = if b_score < a_score { b_point } else { a_point };
                 let (x0, x1, dx_0, dx_1) = if c & 1 != 0 {
-                    (xsb + 2, xsb + 1, dx0 - 2.0 - 3.0 * SQUISH, dx0 - 1.0 - 3.0 * SQUISH)
+                    (
+                        xsb + 2,
+                        xsb + 1,
+                        dx0 - 2.0 - 3.0 * SQUISH,
+                        dx0 - 1.0 - 3.0 * SQUISH,
+                    )
                 } else {
                     (xsb, xsb, dx0 - 3.0 * SQUISH, dx0 - 3.0 * SQUISH)
                 };
@@ -227,7 +247,12 @@ impl OpenSimplex {
                     dy_1 = dy_0;
                 }
                 let (z0, z1, dz_0, dz_1) = if c & 4 != 0 {
-                    (zsb + 1, zsb + 2, dz0 - 1.0 - 3.0 * SQUISH, dz0 - 2.0 - 3.0 * SQUISH)
+                    (
+                        zsb + 1,
+                        zsb + 2,
+                        dz0 - 1.0 - 3.0 * SQUISH,
+                        dz0 - 2.0 - 3.0 * SQUISH,
+                    )
                 } else {
                     (zsb, zsb, dz0 - 3.0 * SQUISH, dz0 - 3.0 * SQUISH)
                 };
@@ -236,17 +261,32 @@ impl OpenSimplex {
             } else {
                 let c = a_point & b_point;
                 let (x0, x1, dx_0, dx_1) = if c & 1 != 0 {
-                    (xsb + 1, xsb + 2, dx0 - 1.0 - SQUISH, dx0 - 2.0 - 2.0 * SQUISH)
+                    (
+                        xsb + 1,
+                        xsb + 2,
+                        dx0 - 1.0 - SQUISH,
+                        dx0 - 2.0 - 2.0 * SQUISH,
+                    )
                 } else {
                     (xsb, xsb, dx0 - SQUISH, dx0 - 2.0 * SQUISH)
                 };
                 let (y0, y1, dy_0, dy_1) = if c & 2 != 0 {
-                    (ysb + 1, ysb + 2, dy0 - 1.0 - SQUISH, dy0 - 2.0 - 2.0 * SQUISH)
+                    (
+                        ysb + 1,
+                        ysb + 2,
+                        dy0 - 1.0 - SQUISH,
+                        dy0 - 2.0 - 2.0 * SQUISH,
+                    )
                 } else {
                     (ysb, ysb, dy0 - SQUISH, dy0 - 2.0 * SQUISH)
                 };
                 let (z0, z1, dz_0, dz_1) = if c & 4 != 0 {
-                    (zsb + 1, zsb + 2, dz0 - 1.0 - SQUISH, dz0 - 2.0 - 2.0 * SQUISH)
+                    (
+                        zsb + 1,
+                        zsb + 2,
+                        dz0 - 1.0 - SQUISH,
+                        dz0 - 2.0 - 2.0 * SQUISH,
+                    )
                 } else {
                     (zsb, zsb, dz0 - SQUISH, dz0 - 2.0 * SQUISH)
                 };
@@ -273,12 +313,18 @@ impl OpenSimplex {
         } else {
             // Octahedron in between. Decide between (0,0,1) and (1,1,0).
             let p1 = xins + yins;
-            let (a_score, mut a_point, mut a_far) =
-                if p1 > 1.0 { (p1 - 1.0, 3u8, true) } else { (1.0 - p1, 4u8, false) };
+            let (a_score, mut a_point, mut a_far) = if p1 > 1.0 {
+                (p1 - 1.0, 3u8, true)
+            } else {
+                (1.0 - p1, 4u8, false)
+            };
             // Between (0,1,0) and (1,0,1).
             let p2 = xins + zins;
-            let (b_score, mut b_point, mut b_far) =
-                if p2 > 1.0 { (p2 - 1.0, 5u8, true) } else { (1.0 - p2, 2u8, false) };
+            let (b_score, mut b_point, mut b_far) = if p2 > 1.0 {
+                (p2 - 1.0, 5u8, true)
+            } else {
+                (1.0 - p2, 2u8, false)
+            };
             // The closer of (1,0,0) and (0,1,1) replaces the further of the two above, if closer.
             let p3 = yins + zins;
             if p3 > 1.0 {
@@ -309,13 +355,25 @@ impl OpenSimplex {
                     (xsv0, ysv0, zsv0) = (xsb + 1, ysb + 1, zsb + 1);
                     let c = a_point & b_point;
                     if c & 1 != 0 {
-                        (dxe1, dye1, dze1) = (dx0 - 2.0 - 2.0 * SQUISH, dy0 - 2.0 * SQUISH, dz0 - 2.0 * SQUISH);
+                        (dxe1, dye1, dze1) = (
+                            dx0 - 2.0 - 2.0 * SQUISH,
+                            dy0 - 2.0 * SQUISH,
+                            dz0 - 2.0 * SQUISH,
+                        );
                         (xsv1, ysv1, zsv1) = (xsb + 2, ysb, zsb);
                     } else if c & 2 != 0 {
-                        (dxe1, dye1, dze1) = (dx0 - 2.0 * SQUISH, dy0 - 2.0 - 2.0 * SQUISH, dz0 - 2.0 * SQUISH);
+                        (dxe1, dye1, dze1) = (
+                            dx0 - 2.0 * SQUISH,
+                            dy0 - 2.0 - 2.0 * SQUISH,
+                            dz0 - 2.0 * SQUISH,
+                        );
                         (xsv1, ysv1, zsv1) = (xsb, ysb + 2, zsb);
                     } else {
-                        (dxe1, dye1, dze1) = (dx0 - 2.0 * SQUISH, dy0 - 2.0 * SQUISH, dz0 - 2.0 - 2.0 * SQUISH);
+                        (dxe1, dye1, dze1) = (
+                            dx0 - 2.0 * SQUISH,
+                            dy0 - 2.0 * SQUISH,
+                            dz0 - 2.0 - 2.0 * SQUISH,
+                        );
                         (xsv1, ysv1, zsv1) = (xsb, ysb, zsb + 2);
                     }
                 } else {
@@ -324,32 +382,43 @@ impl OpenSimplex {
                     (xsv0, ysv0, zsv0) = (xsb, ysb, zsb);
                     let c = a_point | b_point;
                     if c & 1 == 0 {
-                        (dxe1, dye1, dze1) = (dx0 + 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
+                        (dxe1, dye1, dze1) =
+                            (dx0 + 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
                         (xsv1, ysv1, zsv1) = (xsb - 1, ysb + 1, zsb + 1);
                     } else if c & 2 == 0 {
-                        (dxe1, dye1, dze1) = (dx0 - 1.0 - SQUISH, dy0 + 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
+                        (dxe1, dye1, dze1) =
+                            (dx0 - 1.0 - SQUISH, dy0 + 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
                         (xsv1, ysv1, zsv1) = (xsb + 1, ysb - 1, zsb + 1);
                     } else {
-                        (dxe1, dye1, dze1) = (dx0 - 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 + 1.0 - SQUISH);
+                        (dxe1, dye1, dze1) =
+                            (dx0 - 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 + 1.0 - SQUISH);
                         (xsv1, ysv1, zsv1) = (xsb + 1, ysb + 1, zsb - 1);
                     }
                 }
             } else {
                 // One point on each side.
-                let (c1, c2) = if a_far { (a_point, b_point) } else { (b_point, a_point) };
+                let (c1, c2) = if a_far {
+                    (a_point, b_point)
+                } else {
+                    (b_point, a_point)
+                };
                 // A permutation of (1,1,−1).
                 if c1 & 1 == 0 {
-                    (dxe0, dye0, dze0) = (dx0 + 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
+                    (dxe0, dye0, dze0) =
+                        (dx0 + 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
                     (xsv0, ysv0, zsv0) = (xsb - 1, ysb + 1, zsb + 1);
                 } else if c1 & 2 == 0 {
-                    (dxe0, dye0, dze0) = (dx0 - 1.0 - SQUISH, dy0 + 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
+                    (dxe0, dye0, dze0) =
+                        (dx0 - 1.0 - SQUISH, dy0 + 1.0 - SQUISH, dz0 - 1.0 - SQUISH);
                     (xsv0, ysv0, zsv0) = (xsb + 1, ysb - 1, zsb + 1);
                 } else {
-                    (dxe0, dye0, dze0) = (dx0 - 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 + 1.0 - SQUISH);
+                    (dxe0, dye0, dze0) =
+                        (dx0 - 1.0 - SQUISH, dy0 - 1.0 - SQUISH, dz0 + 1.0 - SQUISH);
                     (xsv0, ysv0, zsv0) = (xsb + 1, ysb + 1, zsb - 1);
                 }
                 // A permutation of (0,0,2).
-                let (mut ex, mut ey, mut ez) = (dx0 - 2.0 * SQUISH, dy0 - 2.0 * SQUISH, dz0 - 2.0 * SQUISH);
+                let (mut ex, mut ey, mut ez) =
+                    (dx0 - 2.0 * SQUISH, dy0 - 2.0 * SQUISH, dz0 - 2.0 * SQUISH);
                 let (mut sx, mut sy, mut sz) = (xsb, ysb, zsb);
                 if c2 & 1 != 0 {
                     ex -= 2.0;

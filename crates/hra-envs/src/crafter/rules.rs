@@ -196,7 +196,10 @@ impl Material {
 
     /// Walkable by the player (grass, sand, path, and lava, which kills; crafter.md §2, §3).
     pub const fn player_walkable(self) -> bool {
-        matches!(self, Material::Grass | Material::Sand | Material::Path | Material::Lava)
+        matches!(
+            self,
+            Material::Grass | Material::Sand | Material::Path | Material::Lava
+        )
     }
 
     /// Walkable by cows, zombies and skeletons (crafter.md §2).
@@ -497,7 +500,13 @@ pub const PLACE: [PlaceRule; 4] = [
     PlaceRule {
         action: Action::PlaceStone,
         consumes: (Item::Stone, 1),
-        targets: &[Material::Grass, Material::Sand, Material::Path, Material::Water, Material::Lava],
+        targets: &[
+            Material::Grass,
+            Material::Sand,
+            Material::Path,
+            Material::Water,
+            Material::Lava,
+        ],
         result: PlaceResult::Material(Material::Stone),
         achievement: Achievement::PlaceStone,
     },
@@ -587,7 +596,11 @@ pub const MAKE: [MakeRule; 6] = [
 ];
 
 /// Damage of the player's `do` by the best sword held, best first (crafter.md §5); 1 without one.
-pub const SWORD_DAMAGE: [(Item, i32); 3] = [(Item::IronSword, 5), (Item::StoneSword, 3), (Item::WoodSword, 2)];
+pub const SWORD_DAMAGE: [(Item, i32); 3] = [
+    (Item::IronSword, 5),
+    (Item::StoneSword, 3),
+    (Item::WoodSword, 2),
+];
 /// Damage without a sword (crafter.md §5).
 pub const BARE_HAND_DAMAGE: i32 = 1;
 /// Food from eating a cow (crafter.md §5).
@@ -716,7 +729,11 @@ pub struct BalanceRule {
 impl BalanceRule {
     /// The (min, max) targets, truncated to integers (crafter.md §8).
     pub fn targets(&self, space: u32, daylight: f64) -> (i32, i32) {
-        let min = if space < self.min_space { 0.0 } else { self.min_base + self.min_daylight * daylight };
+        let min = if space < self.min_space {
+            0.0
+        } else {
+            self.min_base + self.min_daylight * daylight
+        };
         let max = self.max_base + self.max_daylight * daylight;
         // Python's int() truncates toward zero.
         (min.trunc() as i32, max.trunc() as i32)

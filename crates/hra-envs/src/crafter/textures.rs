@@ -4,7 +4,7 @@
 
 use std::sync::OnceLock;
 
-use super::rules::{Dir, Material, ITEM_COUNT};
+use super::rules::{Dir, ITEM_COUNT, Material};
 
 /// Cell size in pixels (crafter.md §12: 64 // 9).
 pub const UNIT: usize = 7;
@@ -146,7 +146,10 @@ fn color(c: char, base: Rgb) -> Option<Rgb> {
 }
 
 fn sprite(rows: [&str; UNIT], base: Rgb, under: Option<&Sprite>) -> Sprite {
-    let mut s = Sprite { rgb: [[[0; 3]; UNIT]; UNIT], alpha: [[false; UNIT]; UNIT] };
+    let mut s = Sprite {
+        rgb: [[[0; 3]; UNIT]; UNIT],
+        alpha: [[false; UNIT]; UNIT],
+    };
     for (y, row) in rows.iter().enumerate() {
         for (x, ch) in row.chars().enumerate().take(UNIT) {
             match color(ch, base) {
@@ -167,7 +170,10 @@ fn sprite(rows: [&str; UNIT], base: Rgb, under: Option<&Sprite>) -> Sprite {
 }
 
 fn icon(rows: [&str; 5]) -> Icon {
-    let mut s = Icon { rgb: [[[0; 3]; 5]; 5], alpha: [[false; 5]; 5] };
+    let mut s = Icon {
+        rgb: [[[0; 3]; 5]; 5],
+        alpha: [[false; 5]; 5],
+    };
     for (y, row) in rows.iter().enumerate() {
         for (x, ch) in row.chars().enumerate().take(5) {
             if let Some(c) = color(ch, [0, 0, 0]) {
@@ -182,48 +188,193 @@ fn icon(rows: [&str; 5]) -> Icon {
 const FLAT: [&str; UNIT] = ["ooooooo"; UNIT];
 
 fn build() -> Textures {
-    let grass = sprite(["ggggggg", "gGggggg", "ggggGgg", "ggggggg", "gggggGg", "gGggggg", "ggggggg"], [0; 3], None);
-    let stone = sprite(["sssssss", "sSsssss", "ssssSss", "sssssss", "sSsssSs", "sssssss", "sssSsss"], [0; 3], None);
+    let grass = sprite(
+        [
+            "ggggggg", "gGggggg", "ggggGgg", "ggggggg", "gggggGg", "gGggggg", "ggggggg",
+        ],
+        [0; 3],
+        None,
+    );
+    let stone = sprite(
+        [
+            "sssssss", "sSsssss", "ssssSss", "sssssss", "sSsssSs", "sssssss", "sssSsss",
+        ],
+        [0; 3],
+        None,
+    );
     let ore = |c: char| {
         let a = format!("ss{c}ssss");
         let b = format!("s{c}{c}sss{c}");
         let d = format!("ssss{c}{c}s");
         let e = format!("s{c}ssss{c}");
-        let rows: [String; UNIT] =
-            ["sssssss".into(), a, b, "sssssss".into(), d, e, "sssssss".into()];
+        let rows: [String; UNIT] = [
+            "sssssss".into(),
+            a,
+            b,
+            "sssssss".into(),
+            d,
+            e,
+            "sssssss".into(),
+        ];
         let refs: [&str; UNIT] = std::array::from_fn(|i| rows[i].as_str());
         sprite(refs, [0; 3], None)
     };
     let materials: [Sprite; Material::COUNT] = [
         sprite(FLAT, [127, 127, 127], None), // outside the world (crafter.md §12: grey)
-        sprite(["bbbbbbb", "bBBbbbb", "bbbbbbb", "bbbbBBb", "bbbbbbb", "bBBbbbb", "bbbbbbb"], [0; 3], None),
+        sprite(
+            [
+                "bbbbbbb", "bBBbbbb", "bbbbbbb", "bbbbBBb", "bbbbbbb", "bBBbbbb", "bbbbbbb",
+            ],
+            [0; 3],
+            None,
+        ),
         grass.clone(),
         stone,
-        sprite(["ppppppp", "ppPpppp", "ppppppp", "pppppPp", "pPppppp", "ppppppp", "ppppPpp"], [0; 3], None),
-        sprite(["yyyyyyy", "yyyYyyy", "yYyyyyy", "yyyyyYy", "yyyyyyy", "yyYyyyy", "yyyyyyy"], [0; 3], None),
-        sprite(["gtttttg", "ttTtttt", "tttttTt", "tTttttt", "gtttttg", "ggnNngg", "ggnNngg"], [0; 3], None),
-        sprite(["LLLLLLL", "LMMLLLL", "LLLLMLL", "LLLLLLL", "LLMMLLL", "LLLLLML", "LLLLLLL"], [0; 3], None),
+        sprite(
+            [
+                "ppppppp", "ppPpppp", "ppppppp", "pppppPp", "pPppppp", "ppppppp", "ppppPpp",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "yyyyyyy", "yyyYyyy", "yYyyyyy", "yyyyyYy", "yyyyyyy", "yyYyyyy", "yyyyyyy",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "gtttttg", "ttTtttt", "tttttTt", "tTttttt", "gtttttg", "ggnNngg", "ggnNngg",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "LLLLLLL", "LMMLLLL", "LLLLMLL", "LLLLLLL", "LLMMLLL", "LLLLLML", "LLLLLLL",
+            ],
+            [0; 3],
+            None,
+        ),
         ore('c'),
         ore('i'),
         ore('D'),
-        sprite(["NNNNNNN", "nnnnnnn", "nNnnnNn", "nnnnnnn", "Nn...nN", "Nn...nN", "N.....N"], [0; 3], Some(&grass)),
-        sprite(["SSSSSSS", "SsssssS", "SsSSSsS", "SSfffSS", "SSfMfSS", "SSSSSSS", "SSSSSSS"], [0; 3], None),
+        sprite(
+            [
+                "NNNNNNN", "nnnnnnn", "nNnnnNn", "nnnnnnn", "Nn...nN", "Nn...nN", "N.....N",
+            ],
+            [0; 3],
+            Some(&grass),
+        ),
+        sprite(
+            [
+                "SSSSSSS", "SsssssS", "SsSSSsS", "SSfffSS", "SSfMfSS", "SSSSSSS", "SSSSSSS",
+            ],
+            [0; 3],
+            None,
+        ),
     ];
     let objects = vec![
-        sprite(["..hhh..", ".hhhhh.", ".khhhh.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H.."], [0; 3], None),
-        sprite(["..hhh..", ".hhhhh.", ".hhhhk.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H.."], [0; 3], None),
-        sprite(["..HHH..", ".hhhhh.", ".hhhhh.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H.."], [0; 3], None),
-        sprite(["..hhh..", ".hkhkh.", ".hhhhh.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H.."], [0; 3], None),
-        sprite([".......", ".......", ".......", "VVvvvvv", "VVvvvvv", ".......", "......."], [0; 3], None),
-        sprite([".......", "uU...u.", "uUuUuuU", "uuUuuuu", ".u.u.u.", ".u...u.", "......."], [0; 3], None),
-        sprite(["..zzz..", ".zkzkz.", ".zzzzz.", "zzZZZzz", "z.zzz.z", "..Z.Z..", "..Z.Z.."], [0; 3], None),
-        sprite(["..EEE..", ".EkEkE.", "..EEE..", ".eEeEe.", "e.EEE.e", "..e.e..", "..e.e.."], [0; 3], None),
-        sprite([".......", ".......", ".......", "aaaaaaa", ".......", ".......", "......."], [0; 3], None),
-        sprite([".......", ".......", ".......", "aaaaaaa", ".......", ".......", "......."], [0; 3], None),
-        sprite(["...a...", "...a...", "...a...", "...a...", "...a...", "...a...", "...a..."], [0; 3], None),
-        sprite(["...a...", "...a...", "...a...", "...a...", "...a...", "...a...", "...a..."], [0; 3], None),
-        sprite([".......", "...l...", "..lTl..", "...T...", ".lTTTl.", "...T...", "..TTT.."], [0; 3], None),
-        sprite([".......", "..rlr..", "..lTl..", ".r.T.r.", ".lTTTl.", "...T...", "..TTT.."], [0; 3], None),
+        sprite(
+            [
+                "..hhh..", ".hhhhh.", ".khhhh.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "..hhh..", ".hhhhh.", ".hhhhk.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "..HHH..", ".hhhhh.", ".hhhhh.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "..hhh..", ".hkhkh.", ".hhhhh.", "..hhh..", ".HhhhH.", "..H.H..", "..H.H..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                ".......", ".......", ".......", "VVvvvvv", "VVvvvvv", ".......", ".......",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                ".......", "uU...u.", "uUuUuuU", "uuUuuuu", ".u.u.u.", ".u...u.", ".......",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "..zzz..", ".zkzkz.", ".zzzzz.", "zzZZZzz", "z.zzz.z", "..Z.Z..", "..Z.Z..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "..EEE..", ".EkEkE.", "..EEE..", ".eEeEe.", "e.EEE.e", "..e.e..", "..e.e..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                ".......", ".......", ".......", "aaaaaaa", ".......", ".......", ".......",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                ".......", ".......", ".......", "aaaaaaa", ".......", ".......", ".......",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "...a...", "...a...", "...a...", "...a...", "...a...", "...a...", "...a...",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                "...a...", "...a...", "...a...", "...a...", "...a...", "...a...", "...a...",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                ".......", "...l...", "..lTl..", "...T...", ".lTTTl.", "...T...", "..TTT..",
+            ],
+            [0; 3],
+            None,
+        ),
+        sprite(
+            [
+                ".......", "..rlr..", "..lTl..", ".r.T.r.", ".lTTTl.", "...T...", "..TTT..",
+            ],
+            [0; 3],
+            None,
+        ),
     ];
     // Arrow heads: one pixel darker at the front end so the direction is visible.
     let mut objects = objects;
@@ -231,26 +382,42 @@ fn build() -> Textures {
     objects[SpriteId::ArrowRight as usize].rgb[3][6] = [90, 80, 70];
     objects[SpriteId::ArrowUp as usize].rgb[0][3] = [90, 80, 70];
     objects[SpriteId::ArrowDown as usize].rgb[6][3] = [90, 80, 70];
-    let pick = |head: char| [format!("{h}{h}{h}{h}.", h = head), "..nN.".to_string(), ".n.N.".into(), "n...N".into(), ".....".into()];
-    let sword = |blade: char| ["....".to_string() + &blade.to_string(), format!("...{blade}."), format!("n{blade}..."), ".n...".into(), "n.n..".into()];
+    let pick = |head: char| {
+        [
+            format!("{h}{h}{h}{h}.", h = head),
+            "..nN.".to_string(),
+            ".n.N.".into(),
+            "n...N".into(),
+            ".....".into(),
+        ]
+    };
+    let sword = |blade: char| {
+        [
+            "....".to_string() + &blade.to_string(),
+            format!("...{blade}."),
+            format!("n{blade}..."),
+            ".n...".into(),
+            "n.n..".into(),
+        ]
+    };
     let as_icon = |rows: [String; 5]| icon(std::array::from_fn(|i| rows[i].as_str()));
     let icons: Vec<Icon> = vec![
-        icon([".r.r.", "rrrrr", "rrrrr", ".rrr.", "..r.."]),  // health
-        icon(["..R..", ".rRr.", "rrrrr", ".rrr.", "..w.."]),  // food
-        icon(["..B..", ".BbB.", "BbbbB", "BbbbB", ".BBB."]),  // drink
-        icon(["...q.", "..q..", ".qqq.", "..q..", ".q..."]),  // energy
-        icon([".....", ".l.l.", "..T..", "..T..", ".TTT."]),  // sapling
-        icon([".....", "nnnnN", "nNnnN", "nnnnN", "....."]),  // wood
-        icon([".....", ".sss.", "sSsss", "sssSs", "....."]),  // stone
-        icon([".....", ".ccc.", "ckccc", "cccck", "....."]),  // coal
-        icon([".....", ".iii.", "iwiii", "iiiwi", "....."]),  // iron
-        icon(["..d..", ".dDd.", "dDdDd", ".dDd.", "..d.."]),  // diamond
-        as_icon(pick('n')),                                    // wood pickaxe
-        as_icon(pick('s')),                                    // stone pickaxe
-        as_icon(pick('i')),                                    // iron pickaxe
-        as_icon(sword('n')),                                   // wood sword
-        as_icon(sword('s')),                                   // stone sword
-        as_icon(sword('i')),                                   // iron sword
+        icon([".r.r.", "rrrrr", "rrrrr", ".rrr.", "..r.."]), // health
+        icon(["..R..", ".rRr.", "rrrrr", ".rrr.", "..w.."]), // food
+        icon(["..B..", ".BbB.", "BbbbB", "BbbbB", ".BBB."]), // drink
+        icon(["...q.", "..q..", ".qqq.", "..q..", ".q..."]), // energy
+        icon([".....", ".l.l.", "..T..", "..T..", ".TTT."]), // sapling
+        icon([".....", "nnnnN", "nNnnN", "nnnnN", "....."]), // wood
+        icon([".....", ".sss.", "sSsss", "sssSs", "....."]), // stone
+        icon([".....", ".ccc.", "ckccc", "cccck", "....."]), // coal
+        icon([".....", ".iii.", "iwiii", "iiiwi", "....."]), // iron
+        icon(["..d..", ".dDd.", "dDdDd", ".dDd.", "..d.."]), // diamond
+        as_icon(pick('n')),                                  // wood pickaxe
+        as_icon(pick('s')),                                  // stone pickaxe
+        as_icon(pick('i')),                                  // iron pickaxe
+        as_icon(sword('n')),                                 // wood sword
+        as_icon(sword('s')),                                 // stone sword
+        as_icon(sword('i')),                                 // iron sword
     ];
     debug_assert_eq!(icons.len(), ITEM_COUNT);
     const FONT: [[&str; 4]; 10] = [
@@ -265,11 +432,18 @@ fn build() -> Textures {
         ["###", "#.#", "###", "###"],
         ["###", "#.#", "###", "..#"],
     ];
-    let digits = std::array::from_fn(|d| std::array::from_fn(|y| {
-        let row: Vec<char> = FONT[d][y].chars().collect();
-        std::array::from_fn(|x| row[x] == '#')
-    }));
-    Textures { materials, objects, icons, digits }
+    let digits = std::array::from_fn(|d| {
+        std::array::from_fn(|y| {
+            let row: Vec<char> = FONT[d][y].chars().collect();
+            std::array::from_fn(|x| row[x] == '#')
+        })
+    });
+    Textures {
+        materials,
+        objects,
+        icons,
+        digits,
+    }
 }
 
 /// The textures, built on first use.
@@ -289,18 +463,25 @@ mod tests {
         assert_eq!(t.icons.len(), ITEM_COUNT);
         for i in 0..Material::COUNT {
             for j in 0..i {
-                assert!(t.materials[i].rgb != t.materials[j].rgb, "materials {i} and {j} look alike");
+                assert!(
+                    t.materials[i].rgb != t.materials[j].rgb,
+                    "materials {i} and {j} look alike"
+                );
             }
         }
         for i in 0..t.objects.len() {
             for j in 0..i {
-                let same = t.objects[i].rgb == t.objects[j].rgb && t.objects[i].alpha == t.objects[j].alpha;
+                let same = t.objects[i].rgb == t.objects[j].rgb
+                    && t.objects[i].alpha == t.objects[j].alpha;
                 assert!(!same, "sprites {i} and {j} look alike");
             }
         }
         for i in 0..t.icons.len() {
             for j in 0..i {
-                assert!(t.icons[i].rgb != t.icons[j].rgb, "icons {i} and {j} look alike");
+                assert!(
+                    t.icons[i].rgb != t.icons[j].rgb,
+                    "icons {i} and {j} look alike"
+                );
             }
         }
         for i in 1..10 {

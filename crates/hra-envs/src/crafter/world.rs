@@ -4,8 +4,8 @@
 
 use super::rng::Rng;
 use super::rules::{
-    creature, daylight, Achievement, Dir, Item, Material, ACHIEVEMENT_COUNT, AREA, CELLS, CHUNK,
-    CHUNKS_PER_AXIS, INITIAL_INVENTORY, ITEM_COUNT, START,
+    ACHIEVEMENT_COUNT, AREA, Achievement, CELLS, CHUNK, CHUNKS_PER_AXIS, Dir, INITIAL_INVENTORY,
+    ITEM_COUNT, Item, Material, START, creature, daylight,
 };
 
 /// Number of balancing chunks (6 × 6; crafter.md §1).
@@ -79,7 +79,13 @@ impl Object {
             ObjectKind::Arrow => 0,
             ObjectKind::Plant => creature::PLANT_HEALTH,
         };
-        Self { kind, pos, health, counter: 0, facing: Dir::Down }
+        Self {
+            kind,
+            pos,
+            health,
+            counter: 0,
+            facing: Dir::Down,
+        }
     }
 
     /// A plant is ripe after more than 300 updates (crafter.md §3, §7).
@@ -236,7 +242,11 @@ impl World {
     /// Material at `pos`; `Material::None` outside the world.
     #[inline]
     pub fn material(&self, pos: (i32, i32)) -> Material {
-        if in_bounds(pos) { self.materials[cell(pos)] } else { Material::None }
+        if in_bounds(pos) {
+            self.materials[cell(pos)]
+        } else {
+            Material::None
+        }
     }
 
     /// Sets the material of an in-world cell (ignored outside).
@@ -288,7 +298,10 @@ impl World {
 
     /// Live objects in creation order, with their slots.
     pub fn objects(&self) -> impl Iterator<Item = (usize, &Object)> {
-        self.objects.iter().enumerate().filter_map(|(i, o)| o.as_ref().map(|o| (i, o)))
+        self.objects
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| o.as_ref().map(|o| (i, o)))
     }
 
     /// Number of live objects, the player included.
@@ -425,11 +438,19 @@ impl World {
         for (slot, o) in self.objects() {
             seen += 1;
             assert!(in_bounds(o.pos), "object {slot} out of the world: {o:?}");
-            assert_eq!(self.obj_map[cell(o.pos)] as usize, slot + 1, "index mismatch for {o:?}");
+            assert_eq!(
+                self.obj_map[cell(o.pos)] as usize,
+                slot + 1,
+                "index mismatch for {o:?}"
+            );
             let m = self.material(o.pos);
-            let ok = o.kind.may_stand_on(m) || (o.kind == ObjectKind::Player && self.player.health() == 0);
+            let ok = o.kind.may_stand_on(m)
+                || (o.kind == ObjectKind::Player && self.player.health() == 0);
             assert!(ok, "{o:?} stands on {m:?}");
-            assert!(self.chunk_registered[chunk_of(o.pos)], "chunk of {o:?} not registered");
+            assert!(
+                self.chunk_registered[chunk_of(o.pos)],
+                "chunk of {o:?} not registered"
+            );
         }
         assert_eq!(seen, self.live_objects);
         let indexed = self.obj_map.iter().filter(|&&s| s != 0).count();
@@ -439,7 +460,9 @@ impl World {
         }
         for c in 0..CHUNK_COUNT {
             let (x0, x1, y0, y1) = chunk_bounds(c);
-            let total: u32 = (0..13).map(|m| u32::from(self.chunk_material_counts[c][m])).sum();
+            let total: u32 = (0..13)
+                .map(|m| u32::from(self.chunk_material_counts[c][m]))
+                .sum();
             assert_eq!(total as i32, (x1 - x0) * (y1 - y0));
         }
     }

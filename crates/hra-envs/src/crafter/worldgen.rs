@@ -3,7 +3,7 @@
 //! made only when the noise test before them passed.
 
 use super::noise::OpenSimplex;
-use super::rules::{Material, AREA, CELLS, START};
+use super::rules::{AREA, CELLS, Material, START};
 use super::world::{Object, ObjectKind, World};
 
 /// `N(x, y, z, {size: weight})`: the weighted sum of `noise3(x / size, y / size, z)`, divided by
@@ -40,9 +40,10 @@ pub fn generate(world: &mut World) {
             let material = if start > 0.5 {
                 Material::Grass
             } else {
-                let water = layered(&noise, xf, yf, 3.0, &[(15.0, 1.0), (5.0, 0.15)], false) + 0.1 - 2.0 * start;
-                let mountain =
-                    layered(&noise, xf, yf, 0.0, &[(15.0, 1.0), (5.0, 0.3)], true) - (4.0 * start + 0.3 * water);
+                let water = layered(&noise, xf, yf, 3.0, &[(15.0, 1.0), (5.0, 0.15)], false) + 0.1
+                    - 2.0 * start;
+                let mountain = layered(&noise, xf, yf, 0.0, &[(15.0, 1.0), (5.0, 0.3)], true)
+                    - (4.0 * start + 0.3 * water);
                 if mountain > 0.15 {
                     if single(&noise, xf, yf, 6.0, 7.0) > 0.15 && mountain > 0.3 {
                         Material::Path // cave
@@ -90,7 +91,10 @@ pub fn generate(world: &mut World) {
                 Some(ObjectKind::Cow)
             } else if dist > 10.0 && world.rng.uniform() > 0.993 {
                 Some(ObjectKind::Zombie)
-            } else if m == Material::Path && tunnels[(y * AREA + x) as usize] && world.rng.uniform() > 0.95 {
+            } else if m == Material::Path
+                && tunnels[(y * AREA + x) as usize]
+                && world.rng.uniform() > 0.95
+            {
                 Some(ObjectKind::Skeleton)
             } else {
                 None
