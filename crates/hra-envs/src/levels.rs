@@ -259,7 +259,10 @@ mod tests {
             let mut r = SplitMix64::new(start ^ n);
             for _ in 0..2000 {
                 let t = test.sample(&mut r);
-                assert!(!train.contains(t), "test level {t} is a train level of {train:?}");
+                assert!(
+                    !train.contains(t),
+                    "test level {t} is a train level of {train:?}"
+                );
                 assert!(test.contains(t));
                 let l = train.sample(&mut r);
                 assert!(train.contains(l) && !test.contains(l));

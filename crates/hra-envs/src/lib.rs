@@ -7,6 +7,7 @@
 
 #![deny(missing_docs)]
 
+pub mod bench;
 pub mod levels;
 pub mod minigrid;
 pub mod vec_env;

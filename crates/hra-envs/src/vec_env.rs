@@ -146,7 +146,9 @@ impl VecEnv {
     /// Builds the envs with [`crate::make`] and resets each to the first level of its stream.
     pub fn new(config: &VecEnvConfig) -> Result<Self, EnvError> {
         if config.num_envs == 0 {
-            return Err(EnvError::InvalidConfig("num_envs must be at least 1".into()));
+            return Err(EnvError::InvalidConfig(
+                "num_envs must be at least 1".into(),
+            ));
         }
         let envs = (0..config.num_envs)
             .map(|_| crate::make(&config.env_id, config.obs_mode))
@@ -158,7 +160,9 @@ impl VecEnv {
     /// `config.env_id`, `obs_mode` and `num_envs` are ignored.
     pub fn from_envs(envs: Vec<Box<dyn Env>>, config: &VecEnvConfig) -> Result<Self, EnvError> {
         let Some(first) = envs.first() else {
-            return Err(EnvError::InvalidConfig("a VecEnv needs at least one env".into()));
+            return Err(EnvError::InvalidConfig(
+                "a VecEnv needs at least one env".into(),
+            ));
         };
         let spec = first.spec().clone();
         if let Some(other) = envs.iter().find(|e| e.spec() != &spec) {
@@ -243,7 +247,11 @@ impl VecEnv {
     /// If `obs.len() != N * obs_len`.
     pub fn observe(&self, obs: &mut [u8]) {
         let len = self.obs_len();
-        assert_eq!(obs.len(), self.slots.len() * len, "obs must be [N, obs_len]");
+        assert_eq!(
+            obs.len(),
+            self.slots.len() * len,
+            "obs must be [N, obs_len]"
+        );
         for (slot, row) in self.slots.iter().zip(obs.chunks_exact_mut(len)) {
             slot.env.observe(row);
         }
@@ -268,7 +276,11 @@ impl VecEnv {
         let len = self.obs_len();
         assert_eq!(actions.len(), n, "actions must be [N]");
         assert_eq!(out.obs.len(), n * len, "obs must be [N, obs_len]");
-        assert_eq!(out.final_obs.len(), n * len, "final_obs must be [N, obs_len]");
+        assert_eq!(
+            out.final_obs.len(),
+            n * len,
+            "final_obs must be [N, obs_len]"
+        );
         assert_eq!(out.rewards.len(), n, "rewards must be [N]");
         assert_eq!(out.terminated.len(), n, "terminated must be [N]");
         assert_eq!(out.truncated.len(), n, "truncated must be [N]");

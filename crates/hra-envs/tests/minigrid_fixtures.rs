@@ -94,7 +94,10 @@ fn seeded_then_unseeded_resets_regenerate_the_levels() {
         let id = lv["env_id"].as_str().unwrap();
         let mut env = MiniGrid::new(id, ObsMode::Symbolic).unwrap();
         let seq = lv["sequence"].as_array().unwrap();
-        assert_eq!(seq.len() as u64, 1 + lv["then_plain_resets"].as_u64().unwrap());
+        assert_eq!(
+            seq.len() as u64,
+            1 + lv["then_plain_resets"].as_u64().unwrap()
+        );
         for (k, expect) in seq.iter().enumerate() {
             if k == 0 {
                 env.try_reset(lv["first_reset_seed"].as_u64().unwrap())
@@ -105,7 +108,10 @@ fn seeded_then_unseeded_resets_regenerate_the_levels() {
             let pos = expect["agent_pos"].as_array().unwrap();
             assert_eq!(
                 env.agent_pos(),
-                (pos[0].as_i64().unwrap() as i32, pos[1].as_i64().unwrap() as i32),
+                (
+                    pos[0].as_i64().unwrap() as i32,
+                    pos[1].as_i64().unwrap() as i32
+                ),
                 "{id} reset {k}"
             );
             assert_eq!(
@@ -178,7 +184,11 @@ fn replay_reports_a_corrupted_trace() {
     let mut doc: Value = json("MiniGrid-MultiRoom-N2-S4-v0.seed0.json");
     // Flip one reward and one direction: each must surface as a mismatch.
     doc["episodes"][0]["steps"][3]["direction"] = Value::from(
-        (doc["episodes"][0]["steps"][3]["direction"].as_u64().unwrap() + 1) % 4,
+        (doc["episodes"][0]["steps"][3]["direction"]
+            .as_u64()
+            .unwrap()
+            + 1)
+            % 4,
     );
     doc["episodes"][1]["reset_seed"] = Value::from(999);
     let t = trace::parse(&doc.to_string()).unwrap();
@@ -194,10 +204,20 @@ fn malformed_traces_are_errors_not_mismatches() {
     assert!(trace::parse("{").is_err());
     let mut doc: Value = json("MiniGrid-FourRooms-v0.seed0.json");
     doc["schema"] = Value::from("other/2");
-    assert!(trace::parse(&doc.to_string()).unwrap_err().0.contains("schema"));
+    assert!(
+        trace::parse(&doc.to_string())
+            .unwrap_err()
+            .0
+            .contains("schema")
+    );
     let mut doc: Value = json("MiniGrid-FourRooms-v0.seed0.json");
     doc["env_id"] = Value::from("MiniGrid-Nope-v0");
-    assert!(trace::parse(&doc.to_string()).unwrap_err().0.contains("env_id"));
+    assert!(
+        trace::parse(&doc.to_string())
+            .unwrap_err()
+            .0
+            .contains("env_id")
+    );
     let mut doc: Value = json("MiniGrid-FourRooms-v0.seed0.json");
     doc["episodes"][2]["steps"][0]["image"] = Value::from(vec![1, 2, 3]);
     assert!(trace::parse(&doc.to_string()).is_err());
@@ -279,8 +299,17 @@ fn full_frames_match() {
         )
         .unwrap();
         let (rows, cols, img) = env.render_full(8, true);
-        assert_eq!((rows, cols), (8 * env.grid().height() as usize, 8 * env.grid().width() as usize));
-        assert!(img == b64(f["rgb_b64"].as_str().unwrap()), "{id} full frame differs");
+        assert_eq!(
+            (rows, cols),
+            (
+                8 * env.grid().height() as usize,
+                8 * env.grid().width() as usize
+            )
+        );
+        assert!(
+            img == b64(f["rgb_b64"].as_str().unwrap()),
+            "{id} full frame differs"
+        );
     }
 }
 

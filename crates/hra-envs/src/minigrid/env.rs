@@ -92,6 +92,8 @@ struct State {
     step_count: u32,
     goal_pos: Option<(i32, i32)>,
     rooms: Vec<Room>,
+    /// Reused scratch room list for generators (no allocation per reset).
+    room_scratch: Vec<Room>,
     ended: bool,
 }
 
@@ -163,6 +165,12 @@ impl Generator<'_> {
     /// The room list (MultiRoom), empty when `generate` starts.
     pub fn rooms(&mut self) -> &mut Vec<Room> {
         &mut self.st.rooms
+    }
+
+    /// A scratch room list kept across resets so generators need not allocate (contents
+    /// unspecified).
+    pub fn room_scratch(&mut self) -> &mut Vec<Room> {
+        &mut self.st.room_scratch
     }
 }
 
@@ -253,6 +261,7 @@ impl MiniGrid {
                 step_count: 0,
                 goal_pos: None,
                 rooms: Vec::new(),
+                room_scratch: Vec::new(),
                 ended: false,
             },
         };
@@ -292,7 +301,11 @@ impl MiniGrid {
         st.ended = false;
         let layout = Arc::clone(&self.layout);
         layout.generate(&mut Generator { st })?;
-        if !self.st.grid.in_bounds(self.st.agent_pos.0, self.st.agent_pos.1) {
+        if !self
+            .st
+            .grid
+            .in_bounds(self.st.agent_pos.0, self.st.agent_pos.1)
+        {
             return Err("the layout did not place the agent".into());
         }
         Ok(())
@@ -450,7 +463,7 @@ impl MiniGrid {
         let offs = &self.offsets[usize::from(st.agent_dir)];
         let mut view = [0u32; VIEW_CELLS];
         let mut clear = [0u8; VIEW];
-        for vy in 0..VIEW {
+        for (vy, row_clear) in clear.iter_mut().enumerate() {
             let mut t = 0u8;
             for vx in 0..VIEW {
                 let k = vy * VIEW + vx;
@@ -458,7 +471,7 @@ impl MiniGrid {
                 view[k] = c;
                 t |= u8::from(c & OPAQUE == 0) << vx;
             }
-            clear[vy] = t;
+            *row_clear = t;
         }
         let mask = process_vis(&clear);
         for vy in 0..VIEW {

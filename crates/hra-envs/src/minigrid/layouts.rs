@@ -104,15 +104,7 @@ impl MultiRoom {
                 2 => (top_x, top_y + g.rand_int(1, size_y - 1)),
                 _ => (top_x + g.rand_int(1, size_x - 1), top_y),
             };
-            if self.place_room(
-                g,
-                num_left - 1,
-                rooms,
-                next_entry_wall,
-                exit,
-                width,
-                height,
-            ) {
+            if self.place_room(g, num_left - 1, rooms, next_entry_wall, exit, width, height) {
                 break;
             }
         }
@@ -141,7 +133,7 @@ impl Layout for MultiRoom {
         let (width, height) = (self.width(), self.height());
         let num_rooms = g.rand_int(self.min_num_rooms, self.max_num_rooms + 1) as usize;
         let mut rooms: Vec<Room> = std::mem::take(g.rooms());
-        let mut current: Vec<Room> = Vec::with_capacity(num_rooms);
+        let mut current: Vec<Room> = std::mem::take(g.room_scratch());
         let mut attempts = 0;
         while rooms.len() < num_rooms {
             attempts += 1;
@@ -191,6 +183,7 @@ impl Layout for MultiRoom {
         }
         let (first, last) = (rooms[0], rooms[rooms.len() - 1]);
         *g.rooms() = rooms;
+        *g.room_scratch() = current;
         g.place_agent(first.top, first.size)?;
         let goal = g.place_obj(Some(Obj::Goal), last.top, last.size)?;
         g.set_goal_pos(goal);

@@ -58,6 +58,12 @@ pub use rng::{NumpyRng, SeedSequence};
 /// has free cells, so hitting it means a broken layout, not bad luck.
 pub const MAX_PLACE_TRIES: u32 = 100_000;
 
+/// Key to [`MiniGrid::ascii`] (`pprint_grid`): two characters per cell.
+pub const ASCII_LEGEND: &str = "legend: two characters per cell, kind then colour initial \
+(R red, G green/grey, B blue, P purple, Y yellow); W wall, D closed door, L locked door, \
+__ open door, G goal, K key, A ball, B box, F floor, V lava; >> VV << ^^ agent facing \
+right/down/left/up; blank = empty";
+
 /// The registered MiniGrid ids, in a stable order.
 pub const IDS: &[&str] = &[
     "MiniGrid-MultiRoom-N2-S4-v0",

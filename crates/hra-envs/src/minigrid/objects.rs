@@ -165,7 +165,10 @@ impl Obj {
             Obj::Wall(c) => [o::WALL, c.idx(), 0],
             Obj::Floor(c) => [o::FLOOR, c.idx(), 0],
             Obj::Door {
-                color, open, locked, ..
+                color,
+                open,
+                locked,
+                ..
             } => {
                 let state = if open {
                     state_idx::OPEN

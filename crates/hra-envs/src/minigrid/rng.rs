@@ -54,9 +54,9 @@ impl SeedSequence {
         // Entropy beyond the pool size (never more than 2 words for a u64 seed, so never here;
         // kept for fidelity with numpy's mix_entropy).
         for &word in entropy.iter().skip(4) {
-            for dst in 0..4 {
+            for p in &mut pool {
                 let h = hashmix(word);
-                pool[dst] = mix(pool[dst], h);
+                *p = mix(*p, h);
             }
         }
         Self { pool }
@@ -153,7 +153,10 @@ impl NumpyRng {
     pub fn integers(&mut self, lo: i64, hi: i64) -> i64 {
         assert!(hi > lo, "integers({lo}, {hi}): empty range");
         let rng = (hi - lo - 1) as u64;
-        assert!(rng <= u64::from(u32::MAX), "integers({lo}, {hi}): range over 2^32");
+        assert!(
+            rng <= u64::from(u32::MAX),
+            "integers({lo}, {hi}): range over 2^32"
+        );
         if rng == 0 {
             return lo;
         }

@@ -162,8 +162,8 @@ impl std::error::Error for TraceError {}
 
 /// Parses and validates a trace document.
 pub fn parse(json: &str) -> Result<Trace, TraceError> {
-    let trace: Trace = serde_json::from_str(json)
-        .map_err(|e| TraceError(format!("not a minigrid trace: {e}")))?;
+    let trace: Trace =
+        serde_json::from_str(json).map_err(|e| TraceError(format!("not a minigrid trace: {e}")))?;
     validate(&trace)?;
     Ok(trace)
 }
@@ -218,7 +218,11 @@ fn validate(trace: &Trace) -> Result<(), TraceError> {
             check_image(&st.image).map_err(|m| TraceError(at(&format!("steps[{i}]: {m}"))))?;
         }
         u64::from_str_radix(ep.outcome.return_f64_bits.trim_start_matches("0x"), 16).map_err(
-            |_| TraceError(at("`outcome.return_f64_bits` must be a hex string like \"0x3fe…\"")),
+            |_| {
+                TraceError(at(
+                    "`outcome.return_f64_bits` must be a hex string like \"0x3fe…\"",
+                ))
+            },
         )?;
     }
     Ok(())
@@ -366,7 +370,11 @@ pub fn replay(trace: &Trace) -> Result<ReplayReport, TraceError> {
                 });
                 c.check("regenerated agent_pos", pos(s.agent_pos), env.agent_pos());
                 c.check("regenerated agent_dir", s.agent_dir, env.agent_dir());
-                c.check("regenerated goal_pos", Some(pos(s.goal_pos)), env.goal_pos());
+                c.check(
+                    "regenerated goal_pos",
+                    Some(pos(s.goal_pos)),
+                    env.goal_pos(),
+                );
                 c.check("max_steps", s.max_steps, env.max_steps());
                 c.check("mission", s.mission.as_str(), env.mission());
                 if let Some(rooms) = &s.rooms {
@@ -413,7 +421,11 @@ pub fn replay(trace: &Trace) -> Result<ReplayReport, TraceError> {
             image.to_vec(),
             |v| show_image(v),
         );
-        c.check("reset_obs.direction", ep.reset_obs.direction, env.agent_dir());
+        c.check(
+            "reset_obs.direction",
+            ep.reset_obs.direction,
+            env.agent_dir(),
+        );
 
         // 3. steps.
         let mut ret = 0.0f64;

@@ -1,0 +1,197 @@
+//! VecEnv: auto-reset semantics, final observations, statistics, level sampling, threads,
+//! no allocation per step.
+
+use hra_envs::{Env, LevelSampler, ObsMode, SplitMix64, StepOut, VecEnv, VecEnvConfig};
+
+struct Bufs {
+    obs: Vec<u8>,
+    final_obs: Vec<u8>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+}
+
+impl Bufs {
+    fn new(v: &VecEnv) -> Self {
+        let (n, len) = (v.num_envs(), v.obs_len());
+        let mut b = Self {
+            obs: vec![0; n * len],
+            final_obs: vec![0; n * len],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+        };
+        v.observe(&mut b.obs);
+        b
+    }
+    fn step(&mut self, v: &mut VecEnv, actions: &[usize]) {
+        v.step(
+            actions,
+            StepOut {
+                obs: &mut self.obs,
+                rewards: &mut self.rewards,
+                terminated: &mut self.terminated,
+                truncated: &mut self.truncated,
+                final_obs: &mut self.final_obs,
+            },
+        )
+        .unwrap();
+    }
+}
+
+fn config(id: &str, mode: ObsMode, n: usize, threads: usize) -> VecEnvConfig {
+    VecEnvConfig {
+        threads,
+        min_envs_per_thread: 1,
+        ..VecEnvConfig::new(id, mode, n, 42)
+    }
+}
+
+#[test]
+fn auto_reset_keeps_the_true_final_observation() {
+    // Shadow each sub-env with a plain env fed the same levels and actions.
+    let id = "MiniGrid-MultiRoom-N2-S4-v0";
+    let cfg = config(id, ObsMode::Symbolic, 4, 1);
+    let mut v = VecEnv::new(&cfg).unwrap();
+    let mut shadows: Vec<_> = (0..4)
+        .map(|i| {
+            let mut e = hra_envs::make(id, ObsMode::Symbolic).unwrap();
+            e.reset(v.level(i));
+            (e, cfg.levels.stream(cfg.seed, i as u64))
+        })
+        .collect();
+    // The shadow streams must skip the first level, already used by the VecEnv's reset.
+    for (_, s) in &mut shadows {
+        s.next();
+    }
+    let mut b = Bufs::new(&v);
+    let mut rng = SplitMix64::new(9);
+    let mut expect = vec![0u8; 147];
+    let (mut ends, mut truncs, mut wins) = (0, 0, 0);
+    let mut returns = [0f64; 4];
+    let mut lengths = [0u32; 4];
+    let mut stats = Vec::new();
+    for _ in 0..400 {
+        let actions: Vec<usize> = (0..4)
+            .map(|_| [2, 2, 5, 0, 1][rng.below(5) as usize])
+            .collect();
+        b.step(&mut v, &actions);
+        stats.extend(v.drain_episodes());
+        for (i, (env, levels)) in shadows.iter_mut().enumerate() {
+            let s = env.step(actions[i]);
+            returns[i] += s.reward;
+            lengths[i] += 1;
+            assert_eq!(b.rewards[i], s.reward as f32);
+            assert_eq!(
+                (b.terminated[i], b.truncated[i]),
+                (s.terminated, s.truncated)
+            );
+            if s.done() {
+                env.observe(&mut expect);
+                assert_eq!(
+                    &b.final_obs[i * 147..(i + 1) * 147],
+                    &expect[..],
+                    "final obs"
+                );
+                let st = stats.iter().rev().find(|e| e.env_index == i).unwrap();
+                assert_eq!(st.episode_return.to_bits(), returns[i].to_bits());
+                assert_eq!(st.length, lengths[i]);
+                assert_eq!((st.terminated, st.truncated), (s.terminated, s.truncated));
+                returns[i] = 0.0;
+                lengths[i] = 0;
+                ends += 1;
+                truncs += usize::from(s.truncated);
+                wins += usize::from(s.terminated);
+                let level = levels.next();
+                env.reset(level);
+                assert_eq!(v.level(i), level);
+            }
+            env.observe(&mut expect);
+            assert_eq!(
+                &b.obs[i * 147..(i + 1) * 147],
+                &expect[..],
+                "obs after step/reset"
+            );
+        }
+    }
+    assert_eq!(stats.len(), ends);
+    assert!(
+        truncs > 0 && wins > 0,
+        "both endings exercised: {truncs} {wins}"
+    );
+}
+
+#[test]
+fn threads_do_not_change_results() {
+    for mode in [ObsMode::Symbolic, ObsMode::Rgb] {
+        let id = "MiniGrid-MultiRoom-N4-S5-v0";
+        let mut a = VecEnv::new(&config(id, mode, 7, 1)).unwrap();
+        let mut b = VecEnv::new(&config(id, mode, 7, 2)).unwrap();
+        assert_eq!(b.threads(), 2);
+        let (mut ba, mut bb) = (Bufs::new(&a), Bufs::new(&b));
+        assert_eq!(ba.obs, bb.obs);
+        let mut rng = SplitMix64::new(1);
+        for _ in 0..300 {
+            let actions: Vec<usize> = (0..7).map(|_| rng.below(7) as usize).collect();
+            ba.step(&mut a, &actions);
+            bb.step(&mut b, &actions);
+            assert!(ba.obs == bb.obs && ba.rewards == bb.rewards);
+            assert_eq!(
+                (&ba.terminated, &ba.truncated),
+                (&bb.terminated, &bb.truncated)
+            );
+            let (ea, eb): (Vec<_>, Vec<_>) =
+                (a.drain_episodes().collect(), b.drain_episodes().collect());
+            assert_eq!(ea, eb);
+        }
+    }
+}
+
+#[test]
+fn levels_come_from_the_sampler_and_the_run_seed() {
+    let id = "MiniGrid-FourRooms-v0";
+    let mut cfg = config(id, ObsMode::Symbolic, 3, 1);
+    cfg.levels = LevelSampler::train(100, 5).unwrap();
+    let mut v = VecEnv::new(&cfg).unwrap();
+    let mut b = Bufs::new(&v);
+    let mut seen = std::collections::BTreeSet::new();
+    for _ in 0..2000 {
+        b.step(&mut v, &[6, 6, 6]);
+        for e in v.drain_episodes() {
+            assert!((100..105).contains(&e.level));
+            assert!(e.truncated && !e.terminated && e.length == 100);
+            seen.insert(e.level);
+        }
+    }
+    assert_eq!(seen.len(), 5, "every train level is played");
+
+    cfg.levels = LevelSampler::test(100, 5).unwrap();
+    let v = VecEnv::new(&cfg).unwrap();
+    assert!((0..3).all(|i| !(100..105).contains(&v.level(i))));
+
+    let levels = |seed| {
+        let v = VecEnv::new(&VecEnvConfig {
+            seed,
+            ..config(id, ObsMode::Symbolic, 4, 1)
+        })
+        .unwrap();
+        (0..4).map(|i| v.level(i)).collect::<Vec<_>>()
+    };
+    assert_eq!(levels(1), levels(1));
+    assert_ne!(levels(1), levels(2));
+}
+
+#[test]
+fn bad_configs_are_errors() {
+    assert!(VecEnv::new(&config("MiniGrid-FourRooms-v0", ObsMode::Symbolic, 0, 1)).is_err());
+    assert!(VecEnv::new(&config("NoSuchEnv-v0", ObsMode::Symbolic, 2, 1)).is_err());
+    let envs: Vec<Box<dyn Env>> = vec![
+        hra_envs::make("MiniGrid-FourRooms-v0", ObsMode::Symbolic).unwrap(),
+        hra_envs::make("MiniGrid-FourRooms-v0", ObsMode::Rgb).unwrap(),
+    ];
+    let cfg = config("MiniGrid-FourRooms-v0", ObsMode::Symbolic, 2, 1);
+    assert!(
+        VecEnv::from_envs(envs, &cfg).is_err(),
+        "mixed specs are refused"
+    );
+}

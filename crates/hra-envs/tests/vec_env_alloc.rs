@@ -1,0 +1,58 @@
+//! VecEnv allocates nothing per step (its own test binary: the counting allocator sees every
+//! thread of the process, so no other test may run beside it).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use hra_envs::{ObsMode, SplitMix64, StepOut, VecEnv, VecEnvConfig};
+
+struct Counting;
+static ALLOCS: AtomicU64 = AtomicU64::new(0);
+// SAFETY: forwards to the system allocator; only counts calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn stepping_does_not_allocate() {
+    let cfg = VecEnvConfig::new("MiniGrid-MultiRoom-N4-S5-v1", ObsMode::Rgb, 8, 42);
+    let mut v = VecEnv::new(&cfg).unwrap();
+    let (n, len) = (v.num_envs(), v.obs_len());
+    let (mut obs, mut final_obs) = (vec![0u8; n * len], vec![0u8; n * len]);
+    let mut rewards = vec![0f32; n];
+    let (mut terminated, mut truncated) = (vec![false; n], vec![false; n]);
+    let mut rng = SplitMix64::new(3);
+    let mut actions = vec![0usize; 8];
+    let mut episodes = 0;
+    let before = ALLOCS.load(Ordering::Relaxed);
+    for _ in 0..2000 {
+        for a in &mut actions {
+            *a = rng.below(7) as usize;
+        }
+        v.step(
+            &actions,
+            StepOut {
+                obs: &mut obs,
+                rewards: &mut rewards,
+                terminated: &mut terminated,
+                truncated: &mut truncated,
+                final_obs: &mut final_obs,
+            },
+        )
+        .unwrap();
+        episodes += v.drain_episodes().count();
+    }
+    let allocs = ALLOCS.load(Ordering::Relaxed) - before;
+    assert!(episodes > 50, "resets happened ({episodes})");
+    assert_eq!(allocs, 0, "{allocs} allocations in 2000 steps");
+}
