@@ -8,6 +8,7 @@
 #![deny(missing_docs)]
 
 pub mod bench;
+pub mod crafter;
 pub mod levels;
 pub mod minigrid;
 pub mod vec_env;
@@ -98,6 +99,15 @@ pub trait Env: Send {
     fn render_text(&self) -> Option<String> {
         None
     }
+    /// Names of the environment's achievements (Crafter: the 22 of crafter.md §2, alphabetical);
+    /// empty for environments without achievements.
+    fn achievement_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// This episode's counter for each of [`Env::achievement_names`] (unlocked means ≥ 1).
+    fn achievement_counts(&self) -> &[u32] {
+        &[]
+    }
 }
 
 /// Errors of environment construction and level generation.
@@ -142,6 +152,7 @@ pub fn registered_ids() -> Vec<&'static str> {
     // Each env family appends its ids here.
     let mut ids = Vec::new();
     ids.extend_from_slice(minigrid::IDS);
+    ids.extend_from_slice(&crafter::IDS);
     ids
 }
 
@@ -150,6 +161,9 @@ pub fn make(id: &str, obs: ObsMode) -> Result<Box<dyn Env>, EnvError> {
     // Each env family adds its match arm here.
     if minigrid::IDS.contains(&id) {
         return Ok(Box::new(minigrid::MiniGrid::new(id, obs)?));
+    }
+    if crafter::IDS.contains(&id) {
+        return Ok(Box::new(crafter::Crafter::from_id(id, obs)?));
     }
     Err(EnvError::UnknownEnv {
         id: id.to_string(),
