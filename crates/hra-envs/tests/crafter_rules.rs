@@ -56,8 +56,16 @@ fn every_collect_rule_needs_its_tool_gives_its_item_and_leaves_its_material() {
             let mut w = blank(1);
             w.set_material(FRONT, rule.material);
             w.step(Action::Do);
-            assert_eq!(w.material(FRONT), rule.material, "{:?} without {tool:?}", rule.material);
-            assert_eq!(inv(&w, rule.receive), if rule.receive == Item::Drink { 9 } else { 0 });
+            assert_eq!(
+                w.material(FRONT),
+                rule.material,
+                "{:?} without {tool:?}",
+                rule.material
+            );
+            assert_eq!(
+                inv(&w, rule.receive),
+                if rule.receive == Item::Drink { 9 } else { 0 }
+            );
             assert_eq!(ach(&w, rule.achievement), 0);
         }
         let mut w = blank(1);
@@ -94,7 +102,10 @@ fn trees_become_grass_ores_become_path_water_is_infinite() {
     }
     assert_eq!(w.material(FRONT), Material::Water);
     assert_eq!(inv(&w, Item::Drink), 6);
-    assert_eq!(w.player.thirst, 1.0, "drinking resets thirst to 0, then this step's +1");
+    assert_eq!(
+        w.player.thirst, 1.0,
+        "drinking resets thirst to 0, then this step's +1"
+    );
     assert_eq!(ach(&w, Achievement::CollectDrink), 5);
 }
 
@@ -116,13 +127,22 @@ fn grass_gives_a_sapling_with_probability_one_tenth_and_stays_grass() {
         assert_eq!(w.material(FRONT), Material::Grass);
     }
     // Binomial(3000, 0.1): mean 300, sd 16.4.
-    assert!((got as f64 - 300.0).abs() < 5.0 * 16.4, "{got} saplings from {tries} tries");
+    assert!(
+        (got as f64 - 300.0).abs() < 5.0 * 16.4,
+        "{got} saplings from {tries} tries"
+    );
     assert_eq!(ach(&w, Achievement::CollectSapling) as usize, got);
 }
 
 #[test]
 fn non_collectable_materials_do_nothing() {
-    for m in [Material::Sand, Material::Path, Material::Lava, Material::Table, Material::Furnace] {
+    for m in [
+        Material::Sand,
+        Material::Path,
+        Material::Lava,
+        Material::Table,
+        Material::Furnace,
+    ] {
         let mut w = blank(4);
         w.set_material(FRONT, m);
         let inv_before = w.player.inventory;
@@ -170,7 +190,12 @@ fn every_place_rule_costs_targets_and_results() {
             set_inv(&mut w, item, cost);
             w.step(rule.action);
             let ok = rule.targets.contains(&target);
-            assert_eq!(ach(&w, rule.achievement), u32::from(ok), "{:?} on {target:?}", rule.action);
+            assert_eq!(
+                ach(&w, rule.achievement),
+                u32::from(ok),
+                "{:?} on {target:?}",
+                rule.action
+            );
             if ok {
                 assert_eq!(inv(&w, item), 0, "{:?} consumes {cost}", rule.action);
                 match rule.action {
@@ -193,7 +218,13 @@ fn every_place_rule_costs_targets_and_results() {
         let mut w = blank(6);
         set_inv(&mut w, item, cost - 1);
         w.step(rule.action);
-        assert_eq!(ach(&w, rule.achievement), 0, "{:?} with {} {item:?}", rule.action, cost - 1);
+        assert_eq!(
+            ach(&w, rule.achievement),
+            0,
+            "{:?} with {} {item:?}",
+            rule.action,
+            cost - 1
+        );
         assert_eq!(inv(&w, item), cost - 1);
     }
     // The table costs 2 wood and the furnace 4 stone (crafter.md §18.3).
@@ -258,7 +289,12 @@ fn every_make_rule_needs_its_stations_in_the_3x3_block_and_consumes() {
                 w.set_material(far, m);
             }
             w.step(rule.action);
-            assert_eq!(inv(&w, rule.gives), 0, "{:?} with stations at {far:?}", rule.action);
+            assert_eq!(
+                inv(&w, rule.gives),
+                0,
+                "{:?} with stations at {far:?}",
+                rule.action
+            );
         }
     }
 }
@@ -272,7 +308,12 @@ fn iron_tools_need_both_table_and_furnace() {
         }
         w.set_material((33, 32), Material::Table);
         w.step(rule.action);
-        assert_eq!(inv(&w, rule.gives), 0, "{:?} with a table only", rule.action);
+        assert_eq!(
+            inv(&w, rule.gives),
+            0,
+            "{:?} with a table only",
+            rule.action
+        );
     }
 }
 
@@ -297,27 +338,49 @@ fn hits_to_kill(kind: ObjectKind, sword: Option<Item>) -> u32 {
 
 #[test]
 fn damage_table_gives_the_hits_needed() {
-    let swords = [None, Some(Item::WoodSword), Some(Item::StoneSword), Some(Item::IronSword)];
+    let swords = [
+        None,
+        Some(Item::WoodSword),
+        Some(Item::StoneSword),
+        Some(Item::IronSword),
+    ];
     let zombie = [5, 3, 2, 1];
     let three_hp = [3, 2, 1, 1];
     for (k, &s) in swords.iter().enumerate() {
-        assert_eq!(hits_to_kill(ObjectKind::Zombie, s), zombie[k], "zombie with {s:?}");
-        assert_eq!(hits_to_kill(ObjectKind::Skeleton, s), three_hp[k], "skeleton with {s:?}");
-        assert_eq!(hits_to_kill(ObjectKind::Cow, s), three_hp[k], "cow with {s:?}");
+        assert_eq!(
+            hits_to_kill(ObjectKind::Zombie, s),
+            zombie[k],
+            "zombie with {s:?}"
+        );
+        assert_eq!(
+            hits_to_kill(ObjectKind::Skeleton, s),
+            three_hp[k],
+            "skeleton with {s:?}"
+        );
+        assert_eq!(
+            hits_to_kill(ObjectKind::Cow, s),
+            three_hp[k],
+            "cow with {s:?}"
+        );
     }
     // The best sword counts, not the sum.
     let mut w = blank(10);
     enclose(&mut w, FRONT);
     set_inv(&mut w, Item::WoodSword, 1);
     set_inv(&mut w, Item::StoneSword, 1);
-    let slot = w.add(Object::new(ObjectKind::Zombie, FRONT)).expect("free cell");
+    let slot = w
+        .add(Object::new(ObjectKind::Zombie, FRONT))
+        .expect("free cell");
     w.step(Action::Do);
     assert_eq!(w.object(slot).map(|o| o.health), Some(2));
 }
 
 #[test]
 fn defeating_gives_the_achievements() {
-    for (kind, a) in [(ObjectKind::Zombie, Achievement::DefeatZombie), (ObjectKind::Skeleton, Achievement::DefeatSkeleton)] {
+    for (kind, a) in [
+        (ObjectKind::Zombie, Achievement::DefeatZombie),
+        (ObjectKind::Skeleton, Achievement::DefeatSkeleton),
+    ] {
         let mut w = blank(11);
         enclose(&mut w, FRONT);
         set_inv(&mut w, Item::IronSword, 1);
@@ -340,7 +403,10 @@ fn eating_a_cow_gives_six_food_and_resets_hunger() {
     // Hunger was reset to 0 by eating, then this step's +1 (awake).
     assert_eq!(w.player.hunger, 1.0);
     assert_eq!(ach(&w, Achievement::EatCow), 1);
-    assert!(w.object_at(FRONT).is_none(), "the eaten cow removes itself in the same step");
+    assert!(
+        w.object_at(FRONT).is_none(),
+        "the eaten cow removes itself in the same step"
+    );
 }
 
 #[test]
@@ -357,18 +423,27 @@ fn plants_ripen_after_301_updates_and_feed_four() {
         clear_mobs(&mut w);
         w.player.inventory[..4].fill(9);
     }
-    assert!(!w.object(slot).is_some_and(Object::ripe), "not ripe after 300 updates");
+    assert!(
+        !w.object(slot).is_some_and(Object::ripe),
+        "not ripe after 300 updates"
+    );
     // Hitting an unripe plant does nothing.
     set_inv(&mut w, Item::Food, 1);
     w.player.hunger = 0.0;
     w.step(Action::Do); // this step's plant update is its 301st, after the player's hit
     assert_eq!(inv(&w, Item::Food), 1);
-    assert!(w.object(slot).is_some_and(Object::ripe), "ripe after 301 updates");
+    assert!(
+        w.object(slot).is_some_and(Object::ripe),
+        "ripe after 301 updates"
+    );
     w.step(Action::Do);
     assert_eq!(inv(&w, Item::Food), 5);
     assert_eq!(ach(&w, Achievement::EatPlant), 1);
     let plant = w.object(slot).expect("an eaten plant stays");
-    assert_eq!(plant.counter, 1, "grown reset to 0 by eating, then +1 in its update");
+    assert_eq!(
+        plant.counter, 1,
+        "grown reset to 0 by eating, then +1 in its update"
+    );
 }
 
 #[test]
@@ -381,7 +456,10 @@ fn a_creature_next_to_a_plant_eats_it() {
         w.set_material((40, 32), Material::Grass);
         w.add(Object::new(kind, (41, 32)));
         w.step(Action::Noop);
-        assert!(w.object_at(plant).is_none(), "{kind:?} next to a plant removes it");
+        assert!(
+            w.object_at(plant).is_none(),
+            "{kind:?} next to a plant removes it"
+        );
     }
 }
 
@@ -396,7 +474,12 @@ fn facing_changes_even_when_the_move_is_blocked() {
     assert_eq!(w.player_facing(), hra_envs::crafter::rules::Dir::Left);
     w.step(Action::MoveRight);
     assert_eq!(w.player_pos(), (33, 32));
-    for m in [Material::Water, Material::Tree, Material::Table, Material::Coal] {
+    for m in [
+        Material::Water,
+        Material::Tree,
+        Material::Table,
+        Material::Coal,
+    ] {
         let mut w = blank(15);
         w.set_material((32, 31), m);
         w.step(Action::MoveUp);
@@ -430,7 +513,11 @@ fn sleep_at_full_energy_does_nothing_and_sleep_overrides_actions() {
     w.step(Action::Sleep);
     assert!(w.player.sleeping);
     w.step(Action::MoveLeft);
-    assert_eq!(w.player_pos(), P, "a sleeping player's action is forced to sleep");
+    assert_eq!(
+        w.player_pos(),
+        P,
+        "a sleeping player's action is forced to sleep"
+    );
 }
 
 #[test]
@@ -444,10 +531,17 @@ fn damage_wakes_the_player_one_step_later_without_wake_up() {
     w.add(Object::new(ObjectKind::Zombie, FRONT));
     w.step(Action::Noop);
     assert_eq!(inv(&w, Item::Health), 2);
-    assert!(w.player.sleeping, "still asleep through the step of the hit");
+    assert!(
+        w.player.sleeping,
+        "still asleep through the step of the hit"
+    );
     w.step(Action::MoveUp);
     assert!(!w.player.sleeping, "awake at the end of the next step");
-    assert_eq!(w.player_pos(), P, "that step's action was still forced to sleep");
+    assert_eq!(
+        w.player_pos(),
+        P,
+        "that step's action was still forced to sleep"
+    );
     assert_eq!(ach(&w, Achievement::WakeUp), 0);
 }
 
@@ -481,7 +575,11 @@ fn zombies_chase_the_player() {
         for _ in 0..3 {
             w.step(Action::Noop);
         }
-        let z = w.objects().find(|(_, o)| o.kind == ObjectKind::Zombie).map(|(_, o)| o.pos).expect("zombie");
+        let z = w
+            .objects()
+            .find(|(_, o)| o.kind == ObjectKind::Zombie)
+            .map(|(_, o)| o.pos)
+            .expect("zombie");
         if (z.0 - 32).abs() + (z.1 - 32).abs() < 6 {
             closer += 1;
         }
@@ -509,7 +607,8 @@ fn skeletons_shoot_arrows_at_least_four_steps_apart() {
     for x in 28..=45 {
         w.set_material((x, 32), Material::Path);
     }
-    w.add(Object::new(ObjectKind::Skeleton, (36, 32))).expect("free");
+    w.add(Object::new(ObjectKind::Skeleton, (36, 32)))
+        .expect("free");
     let mut shots = Vec::new();
     for t in 1..=200 {
         let arrows_before = w.count(ObjectKind::Arrow);
@@ -517,11 +616,17 @@ fn skeletons_shoot_arrows_at_least_four_steps_apart() {
         w.player.inventory[..4].fill(9);
         w.player.last_health = 9;
         // A shot sets reload to 4 (the next update decrements it first).
-        let skel = w.objects().find(|(_, o)| o.kind == ObjectKind::Skeleton).map(|(_, o)| o.clone());
+        let skel = w
+            .objects()
+            .find(|(_, o)| o.kind == ObjectKind::Skeleton)
+            .map(|(_, o)| o.clone());
         let Some(skel) = skel else { break };
         if skel.counter == 4 {
             shots.push(t);
-            assert!(w.count(ObjectKind::Arrow) >= arrows_before.min(1), "a shot adds an arrow");
+            assert!(
+                w.count(ObjectKind::Arrow) >= arrows_before.min(1),
+                "a shot adds an arrow"
+            );
         }
     }
     assert!(shots.len() >= 5, "shots: {shots:?}");
@@ -603,14 +708,21 @@ fn cows_random_walk_about_half_the_time() {
     // With 0.5 move probability and almost every move free, the rate is close to 0.5.
     let steps = w.step as f64;
     let rate = moves as f64 / steps;
-    assert!((rate - 0.5).abs() < 0.1, "cow moved in {moves} of {steps} steps");
+    assert!(
+        (rate - 0.5).abs() < 0.1,
+        "cow moved in {moves} of {steps} steps"
+    );
 }
 
 #[test]
 fn objects_at_l1_distance_18_are_frozen() {
     let mut w = blank(24);
-    let near = w.add(Object::new(ObjectKind::Cow, (32 + 17, 32))).expect("free");
-    let far = w.add(Object::new(ObjectKind::Cow, (32 + 9, 32 + 9))).expect("free");
+    let near = w
+        .add(Object::new(ObjectKind::Cow, (32 + 17, 32)))
+        .expect("free");
+    let far = w
+        .add(Object::new(ObjectKind::Cow, (32 + 9, 32 + 9)))
+        .expect("free");
     let mut near_moved = false;
     for _ in 0..50 {
         w.step(Action::Noop);
@@ -618,7 +730,11 @@ fn objects_at_l1_distance_18_are_frozen() {
         if w.object(near).map(|o| o.pos) != Some((49, 32)) {
             near_moved = true;
         }
-        assert_eq!(w.object(far).map(|o| o.pos), Some((41, 41)), "a cow at distance 18 never moves");
+        assert_eq!(
+            w.object(far).map(|o| o.pos),
+            Some((41, 41)),
+            "a cow at distance 18 never moves"
+        );
     }
     assert!(near_moved, "a cow at distance 17 moves");
 }
@@ -641,7 +757,11 @@ fn sleeping_halves_hunger_and_thirst_and_restores_energy() {
     assert_eq!(inv(&w, Item::Energy), 1);
     w.step(Action::Noop);
     assert_eq!(w.player.hunger, 5.5);
-    assert_eq!(inv(&w, Item::Energy), 2, "+1 energy after 11 sleeping steps from fatigue 0");
+    assert_eq!(
+        inv(&w, Item::Energy),
+        2,
+        "+1 energy after 11 sleeping steps from fatigue 0"
+    );
 }
 
 #[test]
@@ -676,10 +796,21 @@ fn zombies_spawn_at_night_only_in_registered_chunks_and_vanish_in_daylight() {
     }
     assert!(daylight(210) < 1.0 / 6.0);
     let registered: Vec<usize> = w.registered_chunks().iter().map(|&c| c as usize).collect();
-    let zombies: Vec<(i32, i32)> = w.objects().filter(|(_, o)| o.kind == ObjectKind::Zombie).map(|(_, o)| o.pos).collect();
-    assert!(zombies.len() >= 2, "night spawned {} zombies", zombies.len());
+    let zombies: Vec<(i32, i32)> = w
+        .objects()
+        .filter(|(_, o)| o.kind == ObjectKind::Zombie)
+        .map(|(_, o)| o.pos)
+        .collect();
+    assert!(
+        zombies.len() >= 2,
+        "night spawned {} zombies",
+        zombies.len()
+    );
     for z in &zombies {
-        assert!(registered.contains(&chunk_of(*z)), "zombie at {z:?} in an unregistered chunk");
+        assert!(
+            registered.contains(&chunk_of(*z)),
+            "zombie at {z:?} in an unregistered chunk"
+        );
     }
     // Bright day (daylight > 5/6): no spawning, despawn at 0.4 per chunk per 10 steps.
     w.step = 330;
@@ -706,12 +837,19 @@ fn cows_are_topped_up_in_grassy_chunks_and_skeletons_need_paths() {
             w.step = 0; // stay in daylight
         }
         // No zombies for this test.
-        let zs: Vec<usize> = w.objects().filter(|(_, o)| o.kind == ObjectKind::Zombie).map(|(s, _)| s).collect();
+        let zs: Vec<usize> = w
+            .objects()
+            .filter(|(_, o)| o.kind == ObjectKind::Zombie)
+            .map(|(s, _)| s)
+            .collect();
         for z in zs {
             w.remove(z);
         }
     }
-    assert!(w.count(ObjectKind::Cow) >= 1, "cows spawn in a registered grass chunk");
+    assert!(
+        w.count(ObjectKind::Cow) >= 1,
+        "cows spawn in a registered grass chunk"
+    );
     assert_eq!(w.count(ObjectKind::Skeleton), 0, "no path, no skeletons");
 }
 
@@ -750,7 +888,8 @@ fn reward_is_one_per_step_with_new_unlocks_plus_health_delta() {
 fn no_reward_variant_returns_zero_but_keeps_the_info_reward() {
     let mut w = blank(32);
     w.set_material(FRONT, Material::Tree);
-    let mut env = Crafter::from_id("CrafterNoReward-v1", hra_envs::ObsMode::Rgb).expect("registered");
+    let mut env =
+        Crafter::from_id("CrafterNoReward-v1", hra_envs::ObsMode::Rgb).expect("registered");
     env.reset_with_world(w);
     let s = env.step(Action::Do as usize);
     assert_eq!(s.reward, 0.0);
@@ -759,7 +898,10 @@ fn no_reward_variant_returns_zero_but_keeps_the_info_reward() {
 
 #[test]
 fn time_limit_truncates() {
-    let mut env = Crafter::new(CrafterConfig { max_steps: 30, ..CrafterConfig::default() });
+    let mut env = Crafter::new(CrafterConfig {
+        max_steps: 30,
+        ..CrafterConfig::default()
+    });
     let mut w = blank(33);
     w.step = 0;
     env.reset_with_world(w);
@@ -774,7 +916,10 @@ fn time_limit_truncates() {
 #[test]
 #[should_panic(expected = "after the episode ended")]
 fn stepping_after_the_end_panics() {
-    let mut env = Crafter::new(CrafterConfig { max_steps: 1, ..CrafterConfig::default() });
+    let mut env = Crafter::new(CrafterConfig {
+        max_steps: 1,
+        ..CrafterConfig::default()
+    });
     env.step(0);
     env.step(0);
 }
@@ -808,7 +953,8 @@ fn all_22_achievements_in_one_scripted_episode() {
         w.player.inventory[..3].fill(9);
         w.player.last_health = 9;
     };
-    let set = |env: &mut Crafter, pos: (i32, i32), m: Material| env.world_mut().set_material(pos, m);
+    let set =
+        |env: &mut Crafter, pos: (i32, i32), m: Material| env.world_mut().set_material(pos, m);
     // 8 wood from a tree that keeps regrowing in front.
     for _ in 0..8 {
         set(&mut env, FRONT, Material::Tree);
@@ -866,10 +1012,14 @@ fn all_22_achievements_in_one_scripted_episode() {
     }
     for kind in [ObjectKind::Cow, ObjectKind::Zombie, ObjectKind::Skeleton] {
         env.world_mut().add(Object::new(kind, right));
-        env.world_mut().set_player_facing(hra_envs::crafter::rules::Dir::Right);
+        env.world_mut()
+            .set_player_facing(hra_envs::crafter::rules::Dir::Right);
         let s = env.step(Do as usize);
         assert!(!s.done());
-        assert!(env.world().object_at(right).is_none(), "{kind:?} killed in one hit");
+        assert!(
+            env.world().object_at(right).is_none(),
+            "{kind:?} killed in one hit"
+        );
     }
     // Sleep and wake up.
     *env.world_mut().player.get_mut(Item::Energy) = 7;
@@ -877,7 +1027,10 @@ fn all_22_achievements_in_one_scripted_episode() {
     for _ in 0..40 {
         act(&mut env, Noop);
     }
-    let missing: Vec<&str> =
-        Achievement::ALL.iter().filter(|a| env.achievements()[**a as usize] == 0).map(|a| a.name()).collect();
+    let missing: Vec<&str> = Achievement::ALL
+        .iter()
+        .filter(|a| env.achievements()[**a as usize] == 0)
+        .map(|a| a.name())
+        .collect();
     assert!(missing.is_empty(), "not unlocked: {missing:?}");
 }

@@ -6,28 +6,46 @@ use hra_envs::crafter::noise::OpenSimplex;
 use hra_envs::crafter::{Achievement, Action, Crafter, CrafterConfig, Item};
 use serde_json::Value;
 
-const FIXTURE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/fixtures/crafter/scenarios.json");
+const FIXTURE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../../shared/fixtures/crafter/scenarios.json"
+);
 
 fn fixture() -> Value {
-    let text = std::fs::read_to_string(FIXTURE).expect("the Crafter fixture exists under shared/fixtures");
+    let text =
+        std::fs::read_to_string(FIXTURE).expect("the Crafter fixture exists under shared/fixtures");
     serde_json::from_str(&text).expect("the Crafter fixture is valid JSON")
 }
 
 fn u32_list(v: &Value) -> Vec<u32> {
-    v.as_array().expect("a list").iter().map(|x| x.as_u64().expect("an integer") as u32).collect()
+    v.as_array()
+        .expect("a list")
+        .iter()
+        .map(|x| x.as_u64().expect("an integer") as u32)
+        .collect()
 }
 
 #[test]
 fn opensimplex_matches_all_fixture_vectors() {
     let f = fixture();
-    let vectors = f["scenarios"]["opensimplex_noise3_test_vectors"]["values"].as_array().expect("vectors");
+    let vectors = f["scenarios"]["opensimplex_noise3_test_vectors"]["values"]
+        .as_array()
+        .expect("vectors");
     assert_eq!(vectors.len(), 12);
     for v in vectors {
         let seed = v["seed"].as_i64().expect("seed");
-        let xyz: Vec<f64> = v["xyz"].as_array().expect("xyz").iter().map(|c| c.as_f64().expect("f64")).collect();
+        let xyz: Vec<f64> = v["xyz"]
+            .as_array()
+            .expect("xyz")
+            .iter()
+            .map(|c| c.as_f64().expect("f64"))
+            .collect();
         let want = v["noise3"].as_f64().expect("noise3");
         let got = OpenSimplex::new(seed).noise3(xyz[0], xyz[1], xyz[2]);
-        assert!((got - want).abs() < 1e-12, "seed {seed} at {xyz:?}: got {got}, want {want}");
+        assert!(
+            (got - want).abs() < 1e-12,
+            "seed {seed} at {xyz:?}: got {got}, want {want}"
+        );
     }
 }
 
@@ -43,11 +61,19 @@ fn alone(seed: u64) -> Crafter {
 fn noop_alone_drop_steps_and_death_at_338() {
     let f = fixture();
     let sc = &f["scenarios"]["noop_alone"];
-    let items = [("health", Item::Health), ("food", Item::Food), ("drink", Item::Drink), ("energy", Item::Energy)];
+    let items = [
+        ("health", Item::Health),
+        ("food", Item::Food),
+        ("drink", Item::Drink),
+        ("energy", Item::Energy),
+    ];
     for seed in [0, 1, 2] {
         let mut env = alone(seed);
         let mut drops: Vec<Vec<u32>> = vec![Vec::new(); 4];
-        let mut prev: Vec<i32> = items.iter().map(|&(_, it)| env.inventory()[it as usize]).collect();
+        let mut prev: Vec<i32> = items
+            .iter()
+            .map(|&(_, it)| env.inventory()[it as usize])
+            .collect();
         let mut death = None;
         for t in 1..=400u32 {
             let step = env.step(Action::Noop as usize);
@@ -65,9 +91,16 @@ fn noop_alone_drop_steps_and_death_at_338() {
             }
         }
         for (k, &(name, _)) in items.iter().enumerate() {
-            assert_eq!(drops[k], u32_list(&sc["drop_steps"][name]), "{name} drop steps (seed {seed})");
+            assert_eq!(
+                drops[k],
+                u32_list(&sc["drop_steps"][name]),
+                "{name} drop steps (seed {seed})"
+            );
         }
-        assert_eq!(death, Some(sc["death_step"].as_u64().expect("death step") as u32));
+        assert_eq!(
+            death,
+            Some(sc["death_step"].as_u64().expect("death step") as u32)
+        );
     }
 }
 
@@ -80,7 +113,10 @@ fn sleep_after_99_noops() {
         env.step(Action::Noop as usize);
         env.world_mut().clear_creatures();
     }
-    assert_eq!(i64::from(env.inventory()[Item::Energy as usize]), sc["energy_before_sleep"].as_i64().expect("energy"));
+    assert_eq!(
+        i64::from(env.inventory()[Item::Energy as usize]),
+        sc["energy_before_sleep"].as_i64().expect("energy")
+    );
     let mut increments = Vec::new();
     let mut wake = None;
     let mut energy = env.inventory()[Item::Energy as usize];
@@ -98,7 +134,10 @@ fn sleep_after_99_noops() {
         }
     }
     assert_eq!(increments, u32_list(&sc["energy_increment_steps"]));
-    assert_eq!(wake, Some(sc["wake_step"].as_u64().expect("wake step") as u32));
+    assert_eq!(
+        wake,
+        Some(sc["wake_step"].as_u64().expect("wake step") as u32)
+    );
     assert_eq!(
         u64::from(env.achievements()[Achievement::WakeUp as usize]),
         sc["wake_up_achievement"].as_u64().expect("wake_up count")

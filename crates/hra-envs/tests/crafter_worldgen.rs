@@ -20,8 +20,11 @@ const MATERIALS: [(Material, f64, f64); 10] = [
     (Material::Diamond, 3.1, 2.0),
 ];
 /// crafter.md §10: (object, mean per world, std).
-const OBJECTS: [(ObjectKind, f64, f64); 3] =
-    [(ObjectKind::Cow, 26.0, 6.3), (ObjectKind::Zombie, 14.5, 4.0), (ObjectKind::Skeleton, 9.6, 4.2)];
+const OBJECTS: [(ObjectKind, f64, f64); 3] = [
+    (ObjectKind::Cow, 26.0, 6.3),
+    (ObjectKind::Zombie, 14.5, 4.0),
+    (ObjectKind::Skeleton, 9.6, 4.2),
+];
 /// The reference runs used 1000 worlds.
 const REFERENCE_WORLDS: f64 = 1000.0;
 
@@ -66,7 +69,9 @@ fn material_and_object_statistics_match_crafter() {
         // Standard error of the difference of two sample means (ours and the reference's).
         let se = want_std * (1.0 / n as f64 + 1.0 / REFERENCE_WORLDS).sqrt();
         let z = (mean - want_mean) / se;
-        report += &format!("{name}: mean {mean:.1} (want {want_mean}), std {std:.1} (want {want_std}), z {z:.2}\n");
+        report += &format!(
+            "{name}: mean {mean:.1} (want {want_mean}), std {std:.1} (want {want_std}), z {z:.2}\n"
+        );
         if z.abs() > 4.0 {
             bad.push(format!("{name} mean"));
         }
@@ -85,19 +90,45 @@ fn material_and_object_statistics_match_crafter() {
     assert!(bad.is_empty(), "out of range: {bad:?}\n{report}");
     // Nothing else appears at reset.
     for m in [Material::None, Material::Table, Material::Furnace] {
-        assert!(counts[m as usize].iter().all(|&c| c == 0.0), "{m:?} at reset");
+        assert!(
+            counts[m as usize].iter().all(|&c| c == 0.0),
+            "{m:?} at reset"
+        );
     }
-    assert!(objects[ObjectKind::Player as usize].iter().all(|&c| c == 1.0));
-    assert!(objects[ObjectKind::Arrow as usize].iter().all(|&c| c == 0.0));
-    assert!(objects[ObjectKind::Plant as usize].iter().all(|&c| c == 0.0));
+    assert!(
+        objects[ObjectKind::Player as usize]
+            .iter()
+            .all(|&c| c == 1.0)
+    );
+    assert!(
+        objects[ObjectKind::Arrow as usize]
+            .iter()
+            .all(|&c| c == 0.0)
+    );
+    assert!(
+        objects[ObjectKind::Plant as usize]
+            .iter()
+            .all(|&c| c == 0.0)
+    );
     // 93.6 % of worlds hold a diamond (binomial standard error over n worlds).
     let frac = with_diamond as f64 / n as f64;
     let se = (0.936 * 0.064 / n as f64).sqrt();
-    assert!((frac - 0.936).abs() < 4.0 * se + 0.01, "{:.1} % of worlds hold a diamond", 100.0 * frac);
+    assert!(
+        (frac - 0.936).abs() < 4.0 * se + 0.01,
+        "{:.1} % of worlds hold a diamond",
+        100.0 * frac
+    );
     // 23.6 registered chunks on average at reset (30 measured worlds, min 17, max 30).
     let (reg_mean, _) = mean_std(&registered);
-    assert!((21.0..=26.0).contains(&reg_mean), "mean registered chunks {reg_mean}");
-    assert!(registered.iter().all(|&r| r >= 12.0 && r <= CHUNK_COUNT as f64));
+    assert!(
+        (21.0..=26.0).contains(&reg_mean),
+        "mean registered chunks {reg_mean}"
+    );
+    assert!(
+        registered
+            .iter()
+            .all(|&r| r >= 12.0 && r <= CHUNK_COUNT as f64)
+    );
 }
 
 #[test]
@@ -108,16 +139,23 @@ fn start_area_is_grass_and_creatures_keep_their_distance() {
         let w = env.world();
         for dx in -1..=1 {
             for dy in -1..=1 {
-                assert_eq!(w.material((START.0 + dx, START.1 + dy)), Material::Grass, "seed {seed}");
+                assert_eq!(
+                    w.material((START.0 + dx, START.1 + dy)),
+                    Material::Grass,
+                    "seed {seed}"
+                );
             }
         }
         for (_, o) in w.objects() {
-            let d = (f64::from(o.pos.0 - START.0).powi(2) + f64::from(o.pos.1 - START.1).powi(2)).sqrt();
+            let d = (f64::from(o.pos.0 - START.0).powi(2) + f64::from(o.pos.1 - START.1).powi(2))
+                .sqrt();
             let m = w.material(o.pos);
             match o.kind {
                 ObjectKind::Player => assert_eq!(o.pos, START),
                 ObjectKind::Cow => assert!(d > 3.0 && m == Material::Grass, "cow at {:?}", o.pos),
-                ObjectKind::Zombie => assert!(d > 10.0 && m.creature_walkable(), "zombie at {:?}", o.pos),
+                ObjectKind::Zombie => {
+                    assert!(d > 10.0 && m.creature_walkable(), "zombie at {:?}", o.pos)
+                }
                 ObjectKind::Skeleton => assert_eq!(m, Material::Path, "skeletons start in tunnels"),
                 other => panic!("{other:?} at reset"),
             }

@@ -53,7 +53,7 @@ impl World {
             }
         }
         // 4. Balancing every 10 steps.
-        if self.step % BALANCE_PERIOD == 0 {
+        if self.step.is_multiple_of(BALANCE_PERIOD) {
             self.balance();
         }
     }

@@ -42,6 +42,7 @@ pub mod noise;
 pub mod render;
 pub mod rng;
 pub mod rules;
+pub mod stats;
 pub mod textures;
 pub mod world;
 pub mod worldgen;

@@ -131,7 +131,7 @@ fn tiles() -> &'static Tiles {
                 vignette.extend_from_slice(&[q, q, q]);
             }
         }
-        let mut rng = super::rng::Rng::new(0x6e69_6768_74); // "night"
+        let mut rng = super::rng::Rng::new(0x006e_6967_6874); // "night"
         let pixels = VIEW_PX_W * VIEW_PX_H + NOISE_SHIFTS;
         let mut noise_half = Vec::with_capacity(pixels * 3);
         for _ in 0..pixels {
@@ -222,7 +222,7 @@ fn put_tile(
 /// Lighting is Crafter's (noise blend, 40 % saturation, 50/50 tint (0, 16, 64), daylight blend,
 /// sleep darkening) with the daylight weight rounded to 1/255 so that lit tiles can be cached.
 /// The night noise is a fixed pattern shifted by a hash of (`noise_key`, step), not the world's
-/// stream, so observing never changes the game (crafter.md §12 [suggestion]).
+/// stream, so observing never changes the game (crafter.md §12, a suggestion there).
 pub fn observe_rgb(world: &World, noise_key: u64, out: &mut [u8]) {
     assert_eq!(
         out.len(),
@@ -391,7 +391,7 @@ pub fn observe_symbolic(world: &World, out: &mut [u8]) {
         }
     }
     for (i, &count) in world.player.inventory.iter().enumerate() {
-        out[((7 * 9 + i) * 3) as usize] = count.clamp(0, ITEM_MAX) as u8;
+        out[(7 * 9 + i) * 3] = count.clamp(0, ITEM_MAX) as u8;
     }
     out[(7 * 9 + 16) * 3] = (world.daylight.clamp(0.0, 1.0) * 255.0).round() as u8;
     out[(7 * 9 + 17) * 3] = u8::from(world.player.sleeping);

@@ -1,7 +1,7 @@
 //! The world's random stream: xoshiro256++ seeded through SplitMix64 from the episode seed.
 //!
 //! Crafter drives everything from one numpy `RandomState` (crafter.md §13); bit-exact replication is
-//! not the goal (§13 [suggestion]), only the same conditional probabilities. One stream per episode,
+//! not the goal (§13, its suggestion), only the same conditional probabilities. One stream per episode,
 //! derived from the reset seed, keeps episodes reproducible.
 
 /// A small, fast, seedable generator (xoshiro256++).
