@@ -242,3 +242,86 @@ fn pickup_drop_keys_boxes_and_locked_doors() {
     step(&mut env, 5); // toggle the empty box: it disappears
     assert_eq!(env.grid().get(4, 5), None);
 }
+
+/// A layout that cannot be built: a walled grid with no free cell for the agent.
+#[derive(Debug)]
+struct Solid;
+
+impl minigrid::Layout for Solid {
+    fn width(&self) -> i32 {
+        5
+    }
+    fn height(&self) -> i32 {
+        5
+    }
+    fn max_steps(&self) -> u32 {
+        10
+    }
+    fn mission(&self) -> &'static str {
+        "nowhere to stand"
+    }
+    fn generate(&self, g: &mut minigrid::Generator<'_>) -> Result<(), String> {
+        for y in 0..5 {
+            g.grid().horz_wall(0, y, 5);
+        }
+        g.place_agent((0, 0), (5, 5))
+    }
+}
+
+/// A new env is a layout away: a 5×5 room with the goal in a corner.
+#[derive(Debug)]
+struct Corner;
+
+impl minigrid::Layout for Corner {
+    fn width(&self) -> i32 {
+        5
+    }
+    fn height(&self) -> i32 {
+        5
+    }
+    fn max_steps(&self) -> u32 {
+        10
+    }
+    fn mission(&self) -> &'static str {
+        "reach the corner"
+    }
+    fn generate(&self, g: &mut minigrid::Generator<'_>) -> Result<(), String> {
+        g.grid().wall_rect(0, 0, 5, 5);
+        g.grid().set(3, 3, Some(Obj::Goal));
+        g.set_goal_pos((3, 3));
+        g.set_agent((1, 3), 0);
+        Ok(())
+    }
+}
+
+#[test]
+fn impossible_layouts_fail_with_a_generation_error() {
+    use std::sync::Arc;
+    let err = MiniGrid::with_layout("Solid-v0", Arc::new(Solid), ObsMode::Symbolic).unwrap_err();
+    assert!(
+        matches!(&err, hra_envs::EnvError::Generation { id, seed: 0, reason } if id == "Solid-v0" && reason.contains("no free cell")),
+        "{err}"
+    );
+    // 30 rooms never fit in 25×25: the outer loop gives up after its bound instead of spinning.
+    let err = MiniGrid::with_layout(
+        "MultiRoom-N30",
+        Arc::new(minigrid::MultiRoom::new(30, 30, 10)),
+        ObsMode::Symbolic,
+    )
+    .unwrap_err();
+    assert!(
+        err.to_string().contains("could not chain 30 rooms"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_custom_layout_plays() {
+    let mut env =
+        MiniGrid::with_layout("Corner-v0", std::sync::Arc::new(Corner), ObsMode::Symbolic).unwrap();
+    assert_eq!(env.ascii().lines().nth(3).unwrap(), "WG>>  GGWG");
+    assert_eq!(Env::step(&mut env, 2).reward, 0.0);
+    let s = Env::step(&mut env, 2);
+    assert!(s.terminated && !s.truncated);
+    assert_eq!(s.reward.to_bits(), (1.0 - 0.9 * (2.0 / 10.0f64)).to_bits());
+}
