@@ -3,7 +3,8 @@
 //! # Buffers (index letter n = env)
 //! Every buffer is owned by the caller and reused across steps; `VecEnv` allocates nothing per
 //! step (finished-episode records go into a `Vec` whose capacity is reserved up front and only
-//! grows if the caller never drains it).
+//! grows if the caller never drains it). On the parallel path the only allocations are rayon's
+//! own job-queue blocks, about one per 60 steps (both measured in `tests/vec_env_alloc.rs`).
 //! - `obs`: `[N, obs_len]` u8, env `n`'s observation at `n * obs_len ..`.
 //! - `rewards`: `[N]` f32; `terminated`, `truncated`: `[N]` bool, kept apart.
 //! - `final_obs`: `[N, obs_len]` u8, see below.
@@ -24,7 +25,10 @@
 //! With `threads > 1` and enough envs (`num_envs >= threads * min_envs_per_thread`) the envs are
 //! split into `threads` contiguous chunks stepped in parallel on a private rayon pool; otherwise
 //! they are stepped in order on the calling thread. Each env only touches its own state and rows,
-//! so results are bit-identical for every thread count.
+//! so results are bit-identical for every thread count. Handing work to the pool costs a few
+//! microseconds per call, so it pays once a thread's share of a step is well above that: a
+//! MiniGrid step is ~0.15 µs symbolic and ~0.4 µs RGB, so MiniGrid wants a few hundred envs per
+//! thread (or `threads = 1`), heavier envs far fewer.
 //!
 //! # Levels
 //! Env `n` draws its reset seeds from `config.levels.stream(config.seed, n)`; see

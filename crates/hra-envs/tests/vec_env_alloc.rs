@@ -23,9 +23,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
-fn stepping_does_not_allocate() {
-    let cfg = VecEnvConfig::new("MiniGrid-MultiRoom-N4-S5-v1", ObsMode::Rgb, 8, 42);
+/// Allocations made by 2000 steps of 8 RGB envs on `threads` threads.
+fn allocations_in_2000_steps(threads: usize) -> u64 {
+    let cfg = VecEnvConfig {
+        threads,
+        min_envs_per_thread: 1,
+        ..VecEnvConfig::new("MiniGrid-MultiRoom-N4-S5-v1", ObsMode::Rgb, 8, 42)
+    };
     let mut v = VecEnv::new(&cfg).unwrap();
     let (n, len) = (v.num_envs(), v.obs_len());
     let (mut obs, mut final_obs) = (vec![0u8; n * len], vec![0u8; n * len]);
@@ -54,5 +58,15 @@ fn stepping_does_not_allocate() {
     }
     let allocs = ALLOCS.load(Ordering::Relaxed) - before;
     assert!(episodes > 50, "resets happened ({episodes})");
-    assert_eq!(allocs, 0, "{allocs} allocations in 2000 steps");
+    allocs
+}
+
+#[test]
+fn stepping_does_not_allocate() {
+    // One test function: the counter is process-wide.
+    assert_eq!(allocations_in_2000_steps(1), 0, "sequential stepping allocates");
+    let parallel = allocations_in_2000_steps(2);
+    println!("parallel: {parallel} allocations in 2000 steps");
+    // rayon's job injector allocates one block per ~60 injected jobs; nothing of ours does.
+    assert!(parallel <= 2000 / 32, "{parallel} allocations in 2000 parallel steps");
 }
