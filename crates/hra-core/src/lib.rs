@@ -20,7 +20,7 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`gae`] | single-γ GAE over one trajectory; multi-head GAE over a rollout |
+//! | [`mod@gae`] | single-γ GAE over one trajectory; multi-head GAE over a rollout |
 //! | [`heads`] | validated head discounts, Fedus spacing |
 //! | [`combine`] | HRA-Avg / HRA-Hyp (readings A and B, lower/upper Riemann) / largest / single |
 //! | [`normalize`] | advantage standardisation, the VecNormalize-style return scaler |

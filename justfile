@@ -1,0 +1,23 @@
+# hra task runner. `just --list` shows the recipes.
+
+# Train with a config from configs/ (e.g. `just train minigrid-multiroom --set backend=ndarray`).
+train NAME *ARGS:
+    cargo run --release --bin hra -- train configs/{{NAME}}.json {{ARGS}}
+
+# The test suite CI runs (.ci/run calls the same command).
+test:
+    cargo test --workspace
+
+# Slow learning tests as well (minutes to hours on 2 cores).
+test-slow:
+    HRA_SLOW_TESTS=1 cargo test --workspace --release
+
+# Formatting, lints (warnings are errors) and docs.
+lint:
+    cargo fmt --all -- --check
+    cargo clippy --workspace --all-targets -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+
+# Criterion benchmarks of every crate (hra-core's GAE kernel, env stepping, ...).
+bench *ARGS:
+    cargo bench --workspace {{ARGS}}
