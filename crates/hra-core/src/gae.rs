@@ -155,8 +155,9 @@ impl GaeInputs<'_> {
     }
 }
 
-/// Heads processed together in the inner loop (a register-sized block of f64 carries).
-const HEAD_BLOCK: usize = 8;
+/// Elements of one `[N, H]` row processed together: their f64 carries, discounts and env indices
+/// live on the stack (3 × 512 B), and their 64 independent recursions overlap in the CPU.
+const BLOCK: usize = 64;
 
 /// GAE for every head at once over a time-major rollout, into caller-owned buffers.
 ///
@@ -164,9 +165,11 @@ const HEAD_BLOCK: usize = 8;
 /// `δ = r[t,n] + γ_h·V'_h[t,n] − V_h[t,n]`, `A_h[t,n] = δ + γ_h·λ·(1 − d[t,n])·A_h[t+1,n]`,
 /// `R_h[t,n] = A_h[t,n] + V_h[t,n]`.
 ///
-/// Buffers are f32; the recursion runs in f64 (the carried `A_{t+1}` lives in registers), so long
-/// λ ≈ 1 traces with γ ≈ 1 keep f32-level accuracy against an f64 reference. The loop walks one
-/// env at a time, a block of up to 8 heads at once, backwards through time; nothing is allocated.
+/// Buffers are f32; the recursion runs in f64, so long λ ≈ 1 traces with γ ≈ 1 keep f32-level
+/// accuracy against an f64 reference (an f32 recursion drifts past 1e-5 on 30-step traces). The
+/// `[N, H]` row is cut into blocks of 64 contiguous `(n, h)` elements; each block walks backwards
+/// through time with its carried `A_{t+1}` in a stack array, so nothing is allocated and the 64
+/// recursions of a block are independent of each other.
 ///
 /// # Panics
 /// If a buffer's length does not match the shapes documented on [`GaeInputs`].
@@ -183,37 +186,40 @@ pub fn multi_head_gae(inputs: &GaeInputs<'_>, advantages: &mut [f32], returns: &
         final_values,
     } = *inputs;
     let heads = gammas.len();
+    let row = num_envs * heads;
     let steps = inputs.steps();
-    for env in 0..num_envs {
-        for block_start in (0..heads).step_by(HEAD_BLOCK) {
-            let width = HEAD_BLOCK.min(heads - block_start);
-            let block_gammas = &gammas[block_start..block_start + width];
-            let mut carry = [0.0f64; HEAD_BLOCK];
-            for t in (0..steps).rev() {
-                let i = t * num_envs + env;
+    for block_start in (0..row).step_by(BLOCK) {
+        let len = BLOCK.min(row - block_start);
+        let mut env_of = [0usize; BLOCK];
+        let mut gamma = [0.0f64; BLOCK];
+        let mut gamma_lambda = [0.0f64; BLOCK];
+        for j in 0..len {
+            env_of[j] = (block_start + j) / heads;
+            gamma[j] = gammas[(block_start + j) % heads];
+            gamma_lambda[j] = gamma[j] * lambda;
+        }
+        let mut carry = [0.0f64; BLOCK];
+        for t in (0..steps).rev() {
+            let at = t * row + block_start;
+            let v_t = &values[at..at + len];
+            let v_next = &values[at + row..at + row + len];
+            let v_final = final_values.map(|f| &f[at..at + len]);
+            let adv = &mut advantages[at..at + len];
+            let ret = &mut returns[at..at + len];
+            for j in 0..len {
+                let i = t * num_envs + env_of[j];
                 let (term, trunc) = (terminated[i], truncated[i]);
-                let at = i * heads + block_start;
-                let next = at + num_envs * heads; // same (env, head) one row later
                 // Where the bootstrap value comes from, and whether the trace continues.
-                let (next_values, bootstrap, trace) = match final_values {
-                    Some(f) if trunc && !term => (&f[at..at + width], 1.0, 0.0),
-                    _ if term || trunc => (&values[next..next + width], 0.0, 0.0),
-                    _ => (&values[next..next + width], 1.0, 1.0),
+                let (next_value, trace) = match v_final {
+                    Some(f) if trunc && !term => (f[j] as f64, 0.0),
+                    _ if term || trunc => (0.0, 0.0),
+                    _ => (v_next[j] as f64, 1.0),
                 };
-                let reward = rewards[i] as f64;
-                let v_t = &values[at..at + width];
-                let (adv, ret) = (
-                    &mut advantages[at..at + width],
-                    &mut returns[at..at + width],
-                );
-                for h in 0..width {
-                    let g = block_gammas[h];
-                    let v = v_t[h] as f64;
-                    let delta = reward + g * bootstrap * next_values[h] as f64 - v;
-                    carry[h] = delta + g * lambda * trace * carry[h];
-                    adv[h] = carry[h] as f32;
-                    ret[h] = (carry[h] + v) as f32;
-                }
+                let v = v_t[j] as f64;
+                let delta = rewards[i] as f64 + gamma[j] * next_value - v;
+                carry[j] = delta + gamma_lambda[j] * trace * carry[j];
+                adv[j] = carry[j] as f32;
+                ret[j] = (carry[j] + v) as f32;
             }
         }
     }
