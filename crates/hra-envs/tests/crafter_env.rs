@@ -321,3 +321,50 @@ fn random_agent_profile_is_real_crafters() {
         assert_eq!(p.success_rates_percent[i], 0.0, "{name}");
     }
 }
+
+#[test]
+fn vec_env_and_level_sampling_work_unchanged() {
+    use hra_envs::{LevelSampler, StepOut, VecEnv, VecEnvConfig};
+    let run = |threads: usize| {
+        let config = VecEnvConfig {
+            threads,
+            min_envs_per_thread: 1,
+            levels: LevelSampler::train(0, 5).expect("a valid range"),
+            ..VecEnvConfig::new("Crafter-v1", ObsMode::Rgb, 4, 11)
+        };
+        let mut venv = VecEnv::new(&config).expect("Crafter builds in a VecEnv");
+        let n = venv.num_envs();
+        let len = venv.obs_len();
+        assert_eq!(len, 64 * 64 * 3);
+        let (mut obs, mut fin) = (vec![0u8; n * len], vec![0u8; n * len]);
+        let (mut rew, mut term, mut trunc) = (vec![0f32; n], vec![false; n], vec![false; n]);
+        venv.reset(&mut obs).expect("reset");
+        let mut rng = Rng::new(1);
+        let mut episodes = Vec::new();
+        for _ in 0..1500 {
+            let actions: Vec<usize> = (0..n).map(|_| rng.below(17) as usize).collect();
+            let out = StepOut {
+                obs: &mut obs,
+                rewards: &mut rew,
+                terminated: &mut term,
+                truncated: &mut trunc,
+                final_obs: &mut fin,
+            };
+            venv.step(&actions, out).expect("step");
+            episodes.extend(venv.drain_episodes());
+        }
+        (episodes, obs)
+    };
+    let (eps1, obs1) = run(1);
+    let (eps2, obs2) = run(2);
+    assert_eq!(eps1, eps2, "thread count does not change the episodes");
+    assert_eq!(obs1, obs2);
+    assert!(eps1.len() >= 10, "{} episodes", eps1.len());
+    for e in &eps1 {
+        assert!(e.level < 5, "level {} outside the train range", e.level);
+        assert!(
+            e.terminated && !e.truncated,
+            "random agents die before 10k steps"
+        );
+    }
+}

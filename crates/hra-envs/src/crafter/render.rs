@@ -288,11 +288,10 @@ pub fn observe_rgb(world: &World, noise_key: u64, out: &mut [u8]) {
             let u = &u_buf[y * VIEW_ROW..(y + 1) * VIEW_ROW];
             let v = &tiles.vignette[y * VIEW_ROW..(y + 1) * VIEW_ROW];
             let n = &tiles.noise_half[shift + y * VIEW_ROW..shift + (y + 1) * VIEW_ROW];
-            for i in 0..VIEW_ROW {
-                let kv = ((kq * u16::from(v[i])) >> 8) as i16;
-                let delta = i16::from(n[i]) - i16::from(u[i]);
-                let val = i16::from(o[i]) + ((kv * delta) >> 8);
-                o[i] = val.clamp(0, 255) as u8;
+            for (((o, &u), &v), &n) in o.iter_mut().zip(u).zip(v).zip(n) {
+                let kv = ((kq * u16::from(v)) >> 8) as i16;
+                let delta = i16::from(n) - i16::from(u);
+                *o = (i16::from(*o) + ((kv * delta) >> 8)).clamp(0, 255) as u8;
             }
         }
     }
