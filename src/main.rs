@@ -31,6 +31,8 @@ enum Command {
     Advantages(commands::advantages::Args),
     /// Train PPO with horizon-regularized advantage from a run config; writes a run directory.
     Train(commands::train::Args),
+    /// Environment tools: replay oracle traces, benchmark steps/s, show a level.
+    Env(commands::env::Args),
 }
 
 fn main() -> ExitCode {
@@ -38,6 +40,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Advantages(args) => commands::advantages::run(args),
         Command::Train(args) => commands::train::run(args),
+        Command::Env(args) => commands::env::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,4 +1,5 @@
 //! One module per `hra` subcommand.
 
 pub mod advantages;
+pub mod env;
 pub mod train;

@@ -64,9 +64,16 @@ fn allocations_in_2000_steps(threads: usize) -> u64 {
 #[test]
 fn stepping_does_not_allocate() {
     // One test function: the counter is process-wide.
-    assert_eq!(allocations_in_2000_steps(1), 0, "sequential stepping allocates");
+    assert_eq!(
+        allocations_in_2000_steps(1),
+        0,
+        "sequential stepping allocates"
+    );
     let parallel = allocations_in_2000_steps(2);
     println!("parallel: {parallel} allocations in 2000 steps");
     // rayon's job injector allocates one block per ~60 injected jobs; nothing of ours does.
-    assert!(parallel <= 2000 / 32, "{parallel} allocations in 2000 parallel steps");
+    assert!(
+        parallel <= 2000 / 32,
+        "{parallel} allocations in 2000 parallel steps"
+    );
 }

@@ -1,0 +1,271 @@
+//! `hra env`: environment tools (`replay` oracle traces, `bench` throughput, `show` a level).
+//!
+//! Each tool is one variant of [`EnvCommand`] with its own `Args` struct and function; adding a
+//! tool is a variant plus a match arm in [`run`].
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use hra_envs::minigrid::trace;
+use hra_envs::{LevelSampler, ObsMode, VecEnvConfig, bench};
+
+use crate::InputError;
+
+/// `hra env …`
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    command: EnvCommand,
+}
+
+/// The `hra env` tools.
+#[derive(clap::Subcommand, Debug)]
+pub enum EnvCommand {
+    /// Replay minigrid oracle traces (schema minigrid-trace/1) and report mismatches.
+    Replay(ReplayArgs),
+    /// Measure steps/s (random actions, resets included) single-threaded and via VecEnv.
+    Bench(BenchArgs),
+    /// Print the ASCII rendering of a level.
+    Show(ShowArgs),
+}
+
+/// Runs an `hra env` tool.
+pub fn run(args: Args) -> anyhow::Result<ExitCode> {
+    match args.command {
+        EnvCommand::Replay(a) => replay(a),
+        EnvCommand::Bench(a) => bench_cmd(a),
+        EnvCommand::Show(a) => show(a),
+    }
+}
+
+/// `hra env replay TRACE.json…`
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// Trace files (e.g. ../shared/fixtures/minigrid/MiniGrid-*.json).
+    #[arg(required = true)]
+    traces: Vec<PathBuf>,
+}
+
+fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    let mut first_failure = None;
+    for path in &args.traces {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            InputError::new(format!(
+                "cannot read trace {}: {e}; pass an existing minigrid-trace/1 JSON file",
+                path.display()
+            ))
+        })?;
+        let parsed = trace::parse(&text)
+            .map_err(|e| InputError::new(format!("malformed trace {}: {e}", path.display())))?;
+        let report = trace::replay(&parsed)
+            .map_err(|e| InputError::new(format!("trace {}: {e}", path.display())))?;
+        println!(
+            "{}: {}: episodes {}, steps {}, mismatches {}",
+            path.display(),
+            report.env_id,
+            report.episodes,
+            report.steps,
+            report.mismatches
+        );
+        if let (None, Some(m)) = (&first_failure, report.first) {
+            first_failure = Some((path.clone(), m));
+        }
+    }
+    match first_failure {
+        None => Ok(ExitCode::SUCCESS),
+        Some((path, m)) => {
+            println!("first mismatch, in {}: {m}", path.display());
+            Ok(ExitCode::from(1))
+        }
+    }
+}
+
+/// `hra env bench ENV_ID [--steps N] [--obs symbolic|rgb] [--envs N]`
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Registered env id (any: MiniGrid or Crafter).
+    env_id: String,
+    /// Env steps per measurement.
+    #[arg(long, default_value_t = 1_000_000)]
+    steps: u64,
+    /// Observation mode.
+    #[arg(long, default_value = "symbolic", value_parser = ["symbolic", "rgb"])]
+    obs: String,
+    /// Envs in the VecEnv rows.
+    #[arg(long, default_value_t = 64)]
+    envs: usize,
+    /// Thread counts of the VecEnv rows, comma-separated.
+    #[arg(long, default_value = "1,2", value_delimiter = ',')]
+    threads: Vec<usize>,
+    /// Resets timed for the mean reset (level generation) time.
+    #[arg(long, default_value_t = 2000)]
+    resets: u32,
+    /// Seed of the level streams and random actions.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// CPU seconds used by this process so far (all threads; Linux `/proc/self/stat`).
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0) // USER_HZ is 100 on Linux
+}
+
+fn measured<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, Option<f64>)> {
+    let before = process_cpu_seconds();
+    let out = f()?;
+    let cpu = match (before, process_cpu_seconds()) {
+        (Some(a), Some(b)) => Some(b - a),
+        _ => None,
+    };
+    Ok((out, cpu))
+}
+
+/// Python minigrid 3.2.0 single-env steps per CPU-second on this machine type (minigrid.md §11).
+fn python_anchor(env_id: &str, obs: ObsMode) -> Option<f64> {
+    match (env_id, obs) {
+        ("MiniGrid-MultiRoom-N4-S5-v0", ObsMode::Symbolic) => Some(8_480.0),
+        ("MiniGrid-MultiRoom-N4-S5-v0", ObsMode::Rgb) => Some(2_347.0),
+        ("MiniGrid-FourRooms-v0", ObsMode::Symbolic) => Some(8_412.0),
+        ("MiniGrid-FourRooms-v0", ObsMode::Rgb) => Some(2_617.0),
+        _ => None,
+    }
+}
+
+fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    let obs = ObsMode::parse(&args.obs).map_err(|e| InputError::new(format!("--obs: {e}")))?;
+    if args.steps == 0 || args.envs == 0 || args.resets == 0 {
+        return Err(InputError::new(
+            "--steps, --envs and --resets must be at least 1",
+        ));
+    }
+    if args.threads.contains(&0) {
+        return Err(InputError::new(
+            "--threads takes thread counts of at least 1, e.g. --threads 1,2",
+        ));
+    }
+    let mut env = hra_envs::make(&args.env_id, obs).map_err(|e| InputError::new(e.to_string()))?;
+    let mode = match obs {
+        ObsMode::Symbolic => "symbolic",
+        ObsMode::Rgb => "rgb",
+    };
+    println!(
+        "hra env bench {}  obs={mode} {:?}  random actions, resets included",
+        args.env_id,
+        env.spec().obs_shape
+    );
+    println!(
+        "{:<28} {:>12} {:>9} {:>9} {:>14} {:>16}",
+        "config", "env steps", "episodes", "wall s", "steps/s", "steps/CPU-s"
+    );
+    let row = |label: &str, run: &bench::BenchRun, cpu: Option<f64>| {
+        let per_cpu = cpu.filter(|&c| c > 0.0).map_or("n/a".to_string(), |c| {
+            format!("{:.0}", run.steps as f64 / c)
+        });
+        println!(
+            "{:<28} {:>12} {:>9} {:>9.3} {:>14.0} {:>16}",
+            label,
+            run.steps,
+            run.episodes,
+            run.wall.as_secs_f64(),
+            run.steps_per_sec(),
+            per_cpu
+        );
+    };
+
+    let (run, cpu) = measured(|| {
+        bench::single_env(env.as_mut(), args.steps, args.seed).context("single-env bench")
+    })?;
+    row("single env", &run, cpu);
+    let single_per_cpu = cpu.filter(|&c| c > 0.0).map(|c| run.steps as f64 / c);
+
+    for &threads in &args.threads {
+        let config = VecEnvConfig {
+            threads,
+            min_envs_per_thread: 1,
+            levels: LevelSampler::train(0, 0).context("level range")?,
+            ..VecEnvConfig::new(&args.env_id, obs, args.envs, args.seed)
+        };
+        let (run, cpu) = measured(|| bench::vec_env(&config, args.steps).context("VecEnv bench"))?;
+        row(
+            &format!("VecEnv x{} threads={threads}", args.envs),
+            &run,
+            cpu,
+        );
+    }
+
+    let mean = bench::reset_time(env.as_mut(), args.resets, args.seed).context("reset bench")?;
+    println!(
+        "mean reset (level generation): {:.2} µs over {} levels",
+        mean.as_secs_f64() * 1e6,
+        args.resets
+    );
+    if let Some(py) = python_anchor(&args.env_id, obs) {
+        let (ours, unit) = match single_per_cpu {
+            Some(r) => (r, "steps/CPU-s"),
+            None => (run.steps_per_sec(), "steps/s (wall)"),
+        };
+        println!(
+            "single env vs Python minigrid 3.2.0 ({py:.0} steps/CPU-s, minigrid.md §11): \
+             {ours:.0} {unit} = {:.0}x",
+            ours / py
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hra env show ENV_ID --seed S`
+#[derive(clap::Args, Debug)]
+pub struct ShowArgs {
+    /// Registered env id.
+    env_id: String,
+    /// Level seed (`reset(seed=S)`).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {
+    if hra_envs::minigrid::IDS.contains(&args.env_id.as_str()) {
+        let mut env = hra_envs::minigrid::MiniGrid::new(&args.env_id, ObsMode::Symbolic)
+            .map_err(|e| InputError::new(e.to_string()))?;
+        env.try_reset(args.seed)
+            .with_context(|| format!("generating {} seed {}", args.env_id, args.seed))?;
+        println!("{}  seed {}", args.env_id, args.seed);
+        println!("{}", env.ascii());
+        let (ax, ay) = env.agent_pos();
+        let facing = ["right", "down", "left", "up"][usize::from(env.agent_dir() % 4)];
+        let goal = env
+            .goal_pos()
+            .map_or("none".to_string(), |(x, y)| format!("({x}, {y})"));
+        let rooms = match env.rooms().len() {
+            0 => String::new(),
+            n => format!(", {n} rooms"),
+        };
+        println!(
+            "agent ({ax}, {ay}) facing {facing}, goal {goal}{rooms}, max_steps {}; mission: {}",
+            env.max_steps(),
+            env.mission()
+        );
+        println!("{}", hra_envs::minigrid::ASCII_LEGEND);
+        return Ok(ExitCode::SUCCESS);
+    }
+    let mut env = hra_envs::make(&args.env_id, ObsMode::Symbolic)
+        .map_err(|e| InputError::new(e.to_string()))?;
+    env.try_reset(args.seed)
+        .with_context(|| format!("generating {} seed {}", args.env_id, args.seed))?;
+    let text = env.render_text().ok_or_else(|| {
+        InputError::new(format!(
+            "{} has no text rendering; `hra env show` supports the MiniGrid ids",
+            args.env_id
+        ))
+    })?;
+    println!("{}  seed {}", args.env_id, args.seed);
+    println!("{text}");
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,181 @@
+//! `hra env replay | bench | show`: exit codes, output, golden ASCII.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn fixtures() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/fixtures/minigrid")
+}
+
+fn traces() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(fixtures())
+        .expect("shared fixtures are laid out beside the repo")
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("MiniGrid-")
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn hra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hra"))
+        .args(args)
+        .output()
+        .expect("hra runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn temp_file(name: &str, contents: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("hra-env-cli-{}-{name}", std::process::id()));
+    std::fs::write(&p, contents).unwrap();
+    p
+}
+
+#[test]
+fn replay_of_every_shared_trace_has_zero_mismatches() {
+    let files = traces();
+    assert_eq!(files.len(), 5);
+    let mut args = vec!["env", "replay"];
+    let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    args.extend(names.iter().map(String::as_str));
+    let out = hra(&args);
+    let text = stdout(&out);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 5, "one line per file:\n{text}");
+    let mut steps = 0;
+    for line in lines {
+        assert!(line.ends_with("mismatches 0"), "{line}");
+        let s: usize = line
+            .split("steps ")
+            .nth(1)
+            .and_then(|r| r.split(',').next())
+            .and_then(|n| n.parse().ok())
+            .unwrap_or_else(|| panic!("no step count in {line}"));
+        steps += s;
+    }
+    assert_eq!(steps, 416 + 1605 + 1030 + 900 + 1108);
+}
+
+#[test]
+fn replay_mismatch_exits_1_with_the_first_one_in_detail() {
+    let path = fixtures().join("MiniGrid-MultiRoom-N2-S4-v0.seed0.json");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    doc["episodes"][2]["steps"][1]["agent_pos"] = serde_json::json!([0, 0]);
+    let bad = temp_file("mismatch.json", &doc.to_string());
+    let out = hra(&["env", "replay", bad.to_str().unwrap()]);
+    let text = stdout(&out);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("mismatches 1"), "{text}");
+    assert!(
+        text.contains("episode 2 step t=2: agent_pos differs"),
+        "{text}"
+    );
+    assert!(text.contains("expected: (0, 0)"), "{text}");
+    std::fs::remove_file(bad).ok();
+}
+
+#[test]
+fn malformed_or_missing_traces_exit_2() {
+    let bad = temp_file(
+        "malformed.json",
+        "{\"schema\": \"minigrid-trace/1\", \"episodes\": 3}",
+    );
+    let out = hra(&["env", "replay", bad.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("malformed trace") && err.contains("malformed.json"),
+        "{err}"
+    );
+    std::fs::remove_file(bad).ok();
+
+    let out = hra(&["env", "replay", "/nonexistent/trace.json"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read trace"));
+}
+
+#[test]
+fn show_prints_the_level_of_python_reset_seed_0() {
+    // Golden: the trace's `ascii` (Python's pprint_grid) of reset(seed=0).
+    let path = fixtures().join("MiniGrid-MultiRoom-N4-S5-v1.seed0.json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(doc["episodes"][0]["reset_seed"], 0);
+    let want: Vec<&str> = doc["episodes"][0]["initial_state"]["ascii"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r.as_str().unwrap())
+        .collect();
+    let out = hra(&["env", "show", "MiniGrid-MultiRoom-N4-S5-v1", "--seed", "0"]);
+    assert_eq!(out.status.code(), Some(0));
+    let text = stdout(&out);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "MiniGrid-MultiRoom-N4-S5-v1  seed 0");
+    assert_eq!(&lines[1..26], &want[..], "\n{text}");
+    assert!(
+        lines[26].starts_with("agent (") && lines[26].contains("4 rooms, max_steps 80"),
+        "{}",
+        lines[26]
+    );
+    assert!(lines[27].starts_with("legend:"));
+}
+
+#[test]
+fn unknown_env_and_bad_args_exit_2() {
+    let out = hra(&["env", "show", "MiniGrid-Nope-v0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("MiniGrid-FourRooms-v0"));
+    let out = hra(&["env", "bench", "MiniGrid-Nope-v0", "--steps", "10"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = hra(&["env", "bench", "MiniGrid-FourRooms-v0", "--obs", "pixels"]);
+    assert_eq!(out.status.code(), Some(2));
+    let out = hra(&["env", "bench", "MiniGrid-FourRooms-v0", "--threads", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn bench_prints_the_table() {
+    for obs in ["symbolic", "rgb"] {
+        let out = hra(&[
+            "env",
+            "bench",
+            "MiniGrid-FourRooms-v0",
+            "--steps",
+            "3000",
+            "--envs",
+            "4",
+            "--obs",
+            obs,
+            "--resets",
+            "20",
+        ]);
+        let text = stdout(&out);
+        assert_eq!(out.status.code(), Some(0), "{text}");
+        for row in ["single env", "VecEnv x4 threads=1", "VecEnv x4 threads=2"] {
+            let line = text
+                .lines()
+                .find(|l| l.starts_with(row))
+                .unwrap_or_else(|| panic!("no row {row}:\n{text}"));
+            let cols: Vec<&str> = line[28..].split_whitespace().collect();
+            assert_eq!(cols[0].parse::<u64>().unwrap(), 3000, "{line}");
+            assert!(cols[3].parse::<f64>().unwrap() > 0.0, "{line}");
+        }
+        assert!(text.contains("mean reset (level generation):"), "{text}");
+    }
+}
