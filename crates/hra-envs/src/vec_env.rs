@@ -22,22 +22,30 @@
 //! and costs one dummy transition; here no transition is wasted and none is fake.
 //!
 //! # Threads
-//! With `threads > 1` and enough envs (`num_envs >= threads * min_envs_per_thread`) the envs are
-//! split into `threads` contiguous chunks stepped in parallel on a private rayon pool; otherwise
-//! they are stepped in order on the calling thread. Each env only touches its own state and rows,
-//! so results are bit-identical for every thread count. Handing work to the pool costs a few
-//! microseconds per call, so it pays once a thread's share of a step is well above that: a
-//! MiniGrid step is ~0.15 µs symbolic and ~0.4 µs RGB, so MiniGrid wants a few hundred envs per
-//! thread (or `threads = 1`), heavier envs far fewer.
+//! With `threads > 1` the envs can be split into `threads` contiguous chunks stepped in parallel
+//! on a private rayon pool; otherwise they are stepped in order on the calling thread. Each env
+//! only touches its own state and rows, so results are bit-identical for every thread count and
+//! either way of stepping. Handing work to the pool costs a few microseconds per call, so it pays
+//! only once a thread's share of a step is well above that (a MiniGrid env step is ~0.15 µs
+//! symbolic and ~0.4 µs RGB; a Crafter step is tens of µs). When to go parallel:
+//! - `min_envs_per_thread = 0` (the default, "when it pays"): the VecEnv times its steps and runs
+//!   in parallel while one thread's share of a step is estimated at ≥ [`PARALLEL_MIN_SHARE`];
+//! - `min_envs_per_thread = k ≥ 1`: in parallel whenever every thread gets at least `k` envs.
 //!
 //! # Levels
 //! Env `n` draws its reset seeds from `config.levels.stream(config.seed, n)`; see
 //! [`crate::levels`].
 
+use std::time::{Duration, Instant};
+
 use rayon::prelude::*;
 
 use crate::levels::{LevelSampler, LevelStream};
 use crate::{Env, EnvError, EnvSpec, ObsMode};
+
+/// With `min_envs_per_thread = 0`, step in parallel while one thread's share of a step is
+/// estimated to take at least this long (about ten times the cost of a hand-off to the pool).
+pub const PARALLEL_MIN_SHARE: Duration = Duration::from_micros(50);
 
 /// How to build a [`VecEnv`].
 #[derive(Debug, Clone, PartialEq)]
@@ -54,12 +62,14 @@ pub struct VecEnvConfig {
     pub levels: LevelSampler,
     /// Worker threads: 1 = step on the calling thread, 0 = rayon's default (one per core).
     pub threads: usize,
-    /// Step in parallel only when every thread gets at least this many envs.
+    /// 0: step in parallel when timing says it pays (see the [module docs](self)); `k ≥ 1`:
+    /// whenever every thread gets at least `k` envs.
     pub min_envs_per_thread: usize,
 }
 
 impl VecEnvConfig {
-    /// N envs of `env_id` on unbounded train levels, one thread, `min_envs_per_thread = 8`.
+    /// N envs of `env_id` on unbounded train levels, one thread, parallelism decided by timing
+    /// (`min_envs_per_thread = 0`) once `threads` is raised.
     pub fn new(env_id: &str, obs_mode: ObsMode, num_envs: usize, seed: u64) -> Self {
         Self {
             env_id: env_id.to_string(),
@@ -68,7 +78,7 @@ impl VecEnvConfig {
             seed,
             levels: LevelSampler::train(0, 0).expect("0..2^63 is a valid train range"),
             threads: 1,
-            min_envs_per_thread: 8,
+            min_envs_per_thread: 0,
         }
     }
 }
@@ -133,6 +143,8 @@ pub struct VecEnv {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
     min_envs_per_thread: usize,
+    /// Moving average of the wall time of one env step (the auto rule's estimate), in ns.
+    env_step_ns: f64,
     episodes: Vec<EpisodeStats>,
 }
 
@@ -214,7 +226,8 @@ impl VecEnv {
             slots,
             pool,
             threads,
-            min_envs_per_thread: config.min_envs_per_thread.max(1),
+            min_envs_per_thread: config.min_envs_per_thread,
+            env_step_ns: 0.0,
             episodes,
         })
     }
@@ -289,7 +302,8 @@ impl VecEnv {
         assert_eq!(out.terminated.len(), n, "terminated must be [N]");
         assert_eq!(out.truncated.len(), n, "truncated must be [N]");
 
-        let parallel = self.pool.is_some() && n >= self.threads * self.min_envs_per_thread;
+        let parallel = self.steps_in_parallel();
+        let start = Instant::now();
         if let (true, Some(pool)) = (parallel, &self.pool) {
             let chunk = n.div_ceil(self.threads);
             let slots = &mut self.slots;
@@ -318,12 +332,36 @@ impl VecEnv {
                 len,
             )?;
         }
+        if self.pool.is_some() && self.min_envs_per_thread == 0 {
+            // Per-env cost: sequential wall / n, or parallel wall * threads / n (which includes
+            // the hand-off, so a parallel estimate only errs towards staying parallel when the
+            // work is large anyway).
+            let used = if parallel { self.threads as f64 } else { 1.0 };
+            let sample = start.elapsed().as_nanos() as f64 * used / n as f64;
+            self.env_step_ns = if self.env_step_ns == 0.0 {
+                sample
+            } else {
+                0.9 * self.env_step_ns + 0.1 * sample
+            };
+        }
         for slot in &mut self.slots {
             if let Some(stats) = slot.finished.take() {
                 self.episodes.push(stats);
             }
         }
         Ok(())
+    }
+
+    /// Whether the next [`step`](Self::step) will run on the pool.
+    pub fn steps_in_parallel(&self) -> bool {
+        self.pool.is_some()
+            && match self.min_envs_per_thread {
+                0 => {
+                    self.env_step_ns * self.slots.len().div_ceil(self.threads) as f64
+                        >= PARALLEL_MIN_SHARE.as_nanos() as f64
+                }
+                k => self.slots.len() >= self.threads * k,
+            }
     }
 
     /// Removes and returns the episodes finished since the last call, in (step, env) order.

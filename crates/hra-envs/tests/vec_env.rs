@@ -195,3 +195,64 @@ fn bad_configs_are_errors() {
         "mixed specs are refused"
     );
 }
+
+/// An env whose step takes a fixed time: the auto rule must go parallel for it and stay
+/// sequential for MiniGrid's sub-microsecond steps.
+struct Slow(hra_envs::EnvSpec);
+
+impl Env for Slow {
+    fn spec(&self) -> &hra_envs::EnvSpec {
+        &self.0
+    }
+    fn reset(&mut self, _seed: u64) {}
+    fn step(&mut self, _action: usize) -> hra_envs::Step {
+        let t = std::time::Instant::now();
+        while t.elapsed() < std::time::Duration::from_micros(40) {
+            std::hint::spin_loop();
+        }
+        hra_envs::Step {
+            reward: 0.0,
+            terminated: false,
+            truncated: false,
+        }
+    }
+    fn observe(&self, out: &mut [u8]) {
+        out.fill(1);
+    }
+}
+
+#[test]
+fn auto_parallelism_goes_parallel_only_when_it_pays() {
+    let spec = hra_envs::EnvSpec {
+        id: "Slow-v0".into(),
+        num_actions: 1,
+        obs_shape: [1, 1, 1],
+        max_episode_steps: u32::MAX,
+    };
+    let mut cfg = VecEnvConfig::new("Slow-v0", ObsMode::Symbolic, 4, 0);
+    cfg.threads = 2;
+    assert_eq!(cfg.min_envs_per_thread, 0, "auto is the default");
+    let envs: Vec<Box<dyn Env>> = (0..4)
+        .map(|_| Box::new(Slow(spec.clone())) as Box<dyn Env>)
+        .collect();
+    let mut slow = VecEnv::from_envs(envs, &cfg).unwrap();
+    assert!(
+        !slow.steps_in_parallel(),
+        "no estimate before the first step"
+    );
+    let mut b = Bufs::new(&slow);
+    b.step(&mut slow, &[0; 4]);
+    assert!(slow.steps_in_parallel(), "2 envs x 40 µs per thread pays");
+
+    let mut cfg = VecEnvConfig::new("MiniGrid-FourRooms-v0", ObsMode::Symbolic, 4, 0);
+    cfg.threads = 2;
+    let mut fast = VecEnv::new(&cfg).unwrap();
+    let mut b = Bufs::new(&fast);
+    for _ in 0..50 {
+        b.step(&mut fast, &[2; 4]);
+    }
+    assert!(
+        !fast.steps_in_parallel(),
+        "2 MiniGrid envs per thread do not pay"
+    );
+}
