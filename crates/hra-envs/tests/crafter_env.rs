@@ -368,3 +368,20 @@ fn vec_env_and_level_sampling_work_unchanged() {
         );
     }
 }
+
+#[test]
+fn text_rendering_shows_the_whole_world() {
+    let mut env = Crafter::new(CrafterConfig::default());
+    let mut w = World::blank(9, Material::Grass);
+    w.set_material((0, 0), Material::Water);
+    w.add(Object::new(ObjectKind::Cow, (40, 32)));
+    env.reset_with_world(w);
+    let text = env.render_text().expect("Crafter renders text");
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 65);
+    assert!(lines[..64].iter().all(|l| l.chars().count() == 64));
+    assert_eq!(lines[0].chars().next(), Some('~'));
+    assert_eq!(lines[32].chars().nth(32), Some('v'), "player facing down");
+    assert_eq!(lines[32].chars().nth(40), Some('C'));
+    assert!(lines[64].contains("health=9"));
+}

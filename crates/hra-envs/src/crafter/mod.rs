@@ -277,6 +277,10 @@ impl Env for Crafter {
         }
     }
 
+    fn render_text(&self) -> Option<String> {
+        Some(render::render_text(&self.world))
+    }
+
     fn achievement_names(&self) -> &'static [&'static str] {
         &ACHIEVEMENT_NAMES
     }

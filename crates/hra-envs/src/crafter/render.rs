@@ -460,3 +460,72 @@ pub fn material_mean_color(m: Material) -> [f64; 3] {
 pub fn inventory_slot(item: Item) -> (usize, usize) {
     (item as usize % 9, item as usize / 9)
 }
+
+/// The character of a material in [`render_text`].
+pub fn material_char(m: Material) -> char {
+    match m {
+        Material::None => ' ',
+        Material::Water => '~',
+        Material::Grass => '.',
+        Material::Stone => '#',
+        Material::Path => '_',
+        Material::Sand => ':',
+        Material::Tree => 'T',
+        Material::Lava => '!',
+        Material::Coal => 'c',
+        Material::Iron => 'i',
+        Material::Diamond => 'D',
+        Material::Table => 't',
+        Material::Furnace => 'f',
+    }
+}
+
+/// The character of an object in [`render_text`].
+pub fn object_char(obj: &Object, player_sleeping: bool) -> char {
+    use super::rules::Dir;
+    match obj.kind {
+        ObjectKind::Player if player_sleeping => 'z',
+        ObjectKind::Player => match obj.facing {
+            Dir::Left => '<',
+            Dir::Right => '>',
+            Dir::Up => '^',
+            Dir::Down => 'v',
+        },
+        ObjectKind::Cow => 'C',
+        ObjectKind::Zombie => 'Z',
+        ObjectKind::Skeleton => 'S',
+        ObjectKind::Arrow => match obj.facing {
+            Dir::Left | Dir::Right => '-',
+            Dir::Up | Dir::Down => '|',
+        },
+        ObjectKind::Plant if obj.ripe() => 'P',
+        ObjectKind::Plant => 'p',
+    }
+}
+
+/// The whole world as text, one line per row y (see [`material_char`], [`object_char`]),
+/// followed by the step, daylight and the non-zero inventory.
+pub fn render_text(world: &World) -> String {
+    let mut s = String::with_capacity((AREA as usize + 1) * AREA as usize + 200);
+    for y in 0..AREA {
+        for x in 0..AREA {
+            let c = match world.object_at((x, y)).and_then(|slot| world.object(slot)) {
+                Some(o) => object_char(o, world.player.sleeping),
+                None => material_char(world.material((x, y))),
+            };
+            s.push(c);
+        }
+        s.push('\n');
+    }
+    s.push_str(&format!(
+        "step {} daylight {:.2}",
+        world.step, world.daylight
+    ));
+    for (item, &n) in Item::ALL.iter().zip(world.player.inventory.iter()) {
+        if n > 0 {
+            s.push_str(&format!(" {}={n}", item.name()));
+        }
+    }
+    s.push('\n');
+    s
+}
