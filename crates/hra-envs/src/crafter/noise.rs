@@ -22,6 +22,14 @@ const GRADIENTS: [i8; 72] = [
 const LCG_MUL: i64 = 6364136223846793005;
 const LCG_INC: i64 = 1442695040888963407;
 
+/// `floor` without the libm call that baseline x86-64 (no SSE4.1) compiles `f64::floor` to;
+/// exact for |x| < 2^53.
+#[inline(always)]
+fn fast_floor(x: f64) -> i64 {
+    let t = x as i64;
+    if (t as f64) > x { t - 1 } else { t }
+}
+
 /// A seeded OpenSimplex generator.
 #[derive(Clone)]
 pub struct OpenSimplex {
@@ -91,10 +99,8 @@ impl OpenSimplex {
         let ys = y + stretch;
         let zs = z + stretch;
         // Rhombohedron super-cell origin.
-        let xsbf = xs.floor();
-        let ysbf = ys.floor();
-        let zsbf = zs.floor();
-        let (xsb, ysb, zsb) = (xsbf as i64, ysbf as i64, zsbf as i64);
+        let (xsb, ysb, zsb) = (fast_floor(xs), fast_floor(ys), fast_floor(zs));
+        let (xsbf, ysbf, zsbf) = (xsb as f64, ysb as f64, zsb as f64);
         let squish = (xsbf + ysbf + zsbf) * SQUISH;
         let xb = xsbf + squish;
         let yb = ysbf + squish;
@@ -477,6 +483,24 @@ mod tests {
         assert!((n.noise3(0.5, 0.25, 3.0) - -0.036162379490133276).abs() < 1e-12);
         let n = OpenSimplex::new(1234567);
         assert!((n.noise3(1.7, -2.3, 8.0) - -0.5896292324986218).abs() < 1e-12);
+    }
+
+    #[test]
+    fn fast_floor_is_floor() {
+        for x in [
+            -2.5,
+            -2.0,
+            -1e-12,
+            0.0,
+            1e-12,
+            0.999_999,
+            1.0,
+            3.7,
+            -1e9 - 0.5,
+            1e15 + 0.5,
+        ] {
+            assert_eq!(fast_floor(x), x.floor() as i64, "{x}");
+        }
     }
 
     #[test]
