@@ -28,6 +28,8 @@ pub enum EnvCommand {
     Bench(BenchArgs),
     /// Print the ASCII rendering of a level.
     Show(ShowArgs),
+    /// Run a policy for N episodes: achievement success rates, Crafter score, returns, lengths.
+    Stats(super::env_stats::Args),
 }
 
 /// Runs an `hra env` tool.
@@ -36,6 +38,7 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         EnvCommand::Replay(a) => replay(a),
         EnvCommand::Bench(a) => bench_cmd(a),
         EnvCommand::Show(a) => show(a),
+        EnvCommand::Stats(a) => super::env_stats::run(a),
     }
 }
 

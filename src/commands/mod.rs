@@ -2,4 +2,5 @@
 
 pub mod advantages;
 pub mod env;
+pub mod env_stats;
 pub mod train;
