@@ -1,0 +1,134 @@
+//! End-to-end training SPS on MiniGrid-MultiRoom-N2-S4 with the PyTorch peer's settings
+//! (rl-starter-files CNN on the 7×7×3 symbolic image, 16 envs × 128 steps, 4 epochs × 4
+//! minibatches), for `ppo` (1 head) and `hra-avg` (5 heads), with the time split into env
+//! stepping, rollout inference, advantages and the PPO update.
+//!
+//! `cargo bench --bench train_sps`; env vars: `HRA_BENCH_UPDATES` (default 10),
+//! `HRA_BENCH_BACKENDS` (default `flex`; e.g. `flex,ndarray`), `HRA_BENCH_THREADS` (default 1).
+
+use std::time::Instant;
+
+use burn::prelude::*;
+use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
+use hra_nets::{Arch, NetConfig};
+use hra_ppo::{
+    AdvantageConfig, AdvantageMode, HypConfig, PpoConfig, RewardScaling, Trainer, TrainerConfig,
+};
+
+fn config(mode: AdvantageMode, gammas: Vec<f64>) -> TrainerConfig {
+    TrainerConfig {
+        seed: 1,
+        total_steps: 1_000_000,
+        ppo: PpoConfig {
+            num_envs: 16,
+            num_steps: 128,
+            epochs: 4,
+            minibatches: 4,
+            learning_rate: 5e-4,
+            anneal_lr: false,
+            adam_eps: 1e-5,
+            clip_coef: 0.2,
+            clip_value_loss: true,
+            vf_coef: 0.5,
+            ent_coef: 0.01,
+            max_grad_norm: 0.5,
+            gae_lambda: 0.95,
+            norm_adv: true,
+            bootstrap_truncation: false,
+            reward_scaling: RewardScaling {
+                enabled: true,
+                gamma: 0.99,
+                clip: 1.0,
+                epsilon: 1e-8,
+            },
+        },
+        advantage: AdvantageConfig {
+            mode,
+            gammas,
+            hyp: HypConfig {
+                k: 0.1,
+                gammas_are: "head-discounts".into(),
+                riemann: "lower".into(),
+                normalize: false,
+            },
+        },
+        net: NetConfig {
+            arch: Arch::MinigridCnn,
+            channels: vec![16, 32, 32],
+            hidden: 256,
+            relu_skip: true,
+            obs_scale: 1.0,
+        },
+        episode_window: 100,
+    }
+}
+
+#[allow(deprecated)] // Device::ndarray is deprecated upstream; benchmarked on purpose.
+fn device(name: &str) -> Device {
+    match name {
+        "ndarray" => Device::ndarray(),
+        _ => Device::flex(),
+    }
+}
+
+fn main() {
+    let updates: usize = std::env::var("HRA_BENCH_UPDATES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10);
+    let threads: usize = std::env::var("HRA_BENCH_THREADS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1);
+    let backends = std::env::var("HRA_BENCH_BACKENDS").unwrap_or_else(|_| "flex".into());
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .expect("rayon pool");
+    for backend in backends.split(',') {
+        let mut walls = Vec::new();
+        for (label, mode, gammas) in [
+            ("ppo 1 head", AdvantageMode::Ppo, vec![0.99]),
+            (
+                "hra-avg 5 heads",
+                AdvantageMode::HraAvg,
+                vec![0.90, 0.95, 0.97, 0.98, 0.99],
+            ),
+        ] {
+            let cfg = config(mode, gammas);
+            let venv = VecEnv::new(&VecEnvConfig::new(
+                "MiniGrid-MultiRoom-N2-S4-v0",
+                ObsMode::Symbolic,
+                16,
+                1,
+            ))
+            .expect("env");
+            let mut trainer = Trainer::new(cfg, venv, device(backend)).expect("trainer");
+            trainer.update().expect("warm-up update");
+            let start = Instant::now();
+            let mut t = [0f64; 4];
+            for _ in 0..updates {
+                let m = trainer.update().expect("update");
+                t[0] += m.env_s;
+                t[1] += m.inference_s;
+                t[2] += m.advantage_s;
+                t[3] += m.update_s;
+            }
+            let wall = start.elapsed().as_secs_f64();
+            let steps = (updates * 16 * 128) as f64;
+            println!(
+                "train_sps {backend:8} {label:16}: {:>7.0} SPS over {updates} updates ({wall:.1} s); env {:.1}% inference {:.1}% advantages {:.1}% update {:.1}%",
+                steps / wall,
+                100.0 * t[0] / wall,
+                100.0 * t[1] / wall,
+                100.0 * t[2] / wall,
+                100.0 * t[3] / wall
+            );
+            walls.push(wall);
+        }
+        println!(
+            "train_sps {backend:8} HRA 5-head / 1-head wall ratio: {:.3}",
+            walls[1] / walls[0]
+        );
+    }
+}

@@ -1,0 +1,85 @@
+//! Building Conv2d / Linear modules from host-drawn weights (see [`crate::init`]).
+
+use burn::module::Param;
+use burn::nn::conv::{Conv2d, Conv2dConfig};
+use burn::nn::{Linear, PaddingConfig2d};
+use burn::prelude::*;
+use rand::rngs::StdRng;
+
+use crate::init;
+
+/// How a layer's weights are drawn.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Init {
+    /// Xavier uniform weights (gain 1), zero bias: the author's IMPALA convs (§1.3).
+    XavierZeroBias,
+    /// Orthogonal weights with this gain, zero bias: the author's fc / critic / actor (§1.3).
+    Orthogonal(f64),
+    /// PyTorch defaults `U(±1/sqrt(fan_in))` for weight and bias: rl-starter-files convs.
+    TorchDefault,
+    /// Unit-norm rows drawn from N(0,1), zero bias: rl-starter-files `init_params` for Linear.
+    RowNormalized,
+}
+
+/// A `k×k` conv `cin → cout` with bias and symmetric `pad` (burn.md G2: four-value padding).
+pub(crate) fn conv(
+    cin: usize,
+    cout: usize,
+    k: usize,
+    pad: usize,
+    how: Init,
+    rng: &mut StdRng,
+    device: &Device,
+) -> Conv2d {
+    // Burn builds the struct (and its lazy params, never drawn); we then overwrite both params.
+    let mut conv = Conv2dConfig::new([cin, cout], [k, k])
+        .with_padding(PaddingConfig2d::Explicit(pad, pad, pad, pad))
+        .with_bias(true)
+        .init(device);
+    let fan_in = cin * k * k;
+    let fan_out = cout * k * k;
+    let n = cout * cin * k * k;
+    let (w, b) = match how {
+        Init::XavierZeroBias => (
+            init::xavier_uniform(rng, n, fan_in, fan_out, 1.0),
+            vec![0.0; cout],
+        ),
+        Init::TorchDefault => {
+            let w = init::torch_default_uniform(rng, n, fan_in);
+            (w, init::torch_default_uniform(rng, cout, fan_in))
+        }
+        Init::Orthogonal(_) | Init::RowNormalized => {
+            unreachable!("conv layers use Xavier or PyTorch-default init only")
+        }
+    };
+    // Weight layout [out, in, kh, kw] (same as PyTorch).
+    conv.weight = Param::from_data(TensorData::new(w, [cout, cin, k, k]), device);
+    conv.bias = Some(Param::from_data(TensorData::new(b, [cout]), device));
+    conv
+}
+
+/// A Linear `d_in → d_out` with zero or default bias, weights stored `[d_in, d_out]` (G11).
+pub(crate) fn linear(
+    d_in: usize,
+    d_out: usize,
+    how: Init,
+    rng: &mut StdRng,
+    device: &Device,
+) -> Linear {
+    // Drawn in PyTorch's `[out, in]` orientation, then transposed into Burn's layout.
+    let w_out_in = match how {
+        Init::Orthogonal(gain) => init::orthogonal(rng, d_out, d_in, gain),
+        Init::RowNormalized => init::row_normalized_normal(rng, d_out, d_in),
+        Init::XavierZeroBias => init::xavier_uniform(rng, d_in * d_out, d_in, d_out, 1.0),
+        Init::TorchDefault => init::torch_default_uniform(rng, d_in * d_out, d_in),
+    };
+    let bias = match how {
+        Init::TorchDefault => init::torch_default_uniform(rng, d_out, d_in),
+        _ => vec![0.0; d_out],
+    };
+    let w = init::transpose(&w_out_in, d_out, d_in);
+    Linear {
+        weight: Param::from_data(TensorData::new(w, [d_in, d_out]), device),
+        bias: Some(Param::from_data(TensorData::new(bias, [d_out]), device)),
+    }
+}

@@ -1,0 +1,343 @@
+//! Burn modules for hra (design.md "hra-nets"; algorithms.md §1.3).
+//!
+//! [`ActorCritic`] = a trunk ([`ImpalaTrunk`] or the rl-starter-files [`MinigridCnn`]), a
+//! [`PolicyHead`] producing categorical logits, and [`ValueHeads`] producing one value per
+//! discount γ_i (HRA: n heads on one shared trunk). Inputs are u8 HWC observations converted once
+//! to f32 CHW times a scale ([`obs_to_tensor`]).
+//!
+//! All weights are drawn on the host from a seeded RNG ([`init`]), so a model is a pure function of
+//! `(config, shapes, seed)` and identical on every backend. Burn 0.22: no backend type parameter;
+//! the device (flex / ndarray / wgpu, plain or autodiff) is chosen at run time.
+
+#![deny(missing_docs)]
+
+pub mod impala;
+pub mod init;
+mod layers;
+pub mod minigrid_cnn;
+
+use burn::module::Param;
+use burn::nn::Linear;
+use burn::prelude::*;
+use burn::tensor::activation::tanh;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+pub use impala::ImpalaTrunk;
+pub use minigrid_cnn::MinigridCnn;
+
+use layers::Init;
+
+/// Which trunk the network uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Arch {
+    /// IMPALA CNN of §1.3 (any input size; 7×7 symbolic gives a 32-d flatten, 64×64 a 2048-d one).
+    Impala,
+    /// rl-starter-files MiniGrid CNN with 64-unit tanh heads (the PyTorch peer's network).
+    MinigridCnn,
+}
+
+/// Network configuration (the `net` section of a run config).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetConfig {
+    /// `"impala"` or `"minigrid-cnn"`.
+    pub arch: Arch,
+    /// IMPALA stage channels (author: `[16, 32, 32]`); ignored by `minigrid-cnn`.
+    pub channels: Vec<usize>,
+    /// IMPALA feature size after the fc layer (author: 256); ignored by `minigrid-cnn` (64).
+    pub hidden: usize,
+    /// The author's in-place-ReLU residual (skip carries relu(x)), §1.3; `true` = faithful.
+    pub relu_skip: bool,
+    /// Factor applied to the u8 observation: `1/255` for RGB pixels (§1.1), e.g. `0.1` for
+    /// MiniGrid's symbolic codes (values 0–10).
+    pub obs_scale: f32,
+}
+
+impl Default for NetConfig {
+    /// The author's IMPALA network on pixels.
+    fn default() -> Self {
+        Self {
+            arch: Arch::Impala,
+            channels: vec![16, 32, 32],
+            hidden: 256,
+            relu_skip: true,
+            obs_scale: 1.0 / 255.0,
+        }
+    }
+}
+
+/// Invalid network configuration for the given shapes.
+#[derive(Debug, Error, PartialEq)]
+pub enum NetError {
+    /// The observation is too small for the trunk.
+    #[error("observation {h}x{w} is too small for the {arch:?} trunk (needs at least {min}x{min})")]
+    InputTooSmall {
+        /// Trunk.
+        arch: Arch,
+        /// Height.
+        h: usize,
+        /// Width.
+        w: usize,
+        /// Minimum side.
+        min: usize,
+    },
+    /// A size parameter is zero or a list is empty.
+    #[error("net: `{field}` must be positive / non-empty")]
+    Empty {
+        /// The offending field.
+        field: &'static str,
+    },
+}
+
+/// Trunk variants.
+#[derive(Module, Debug)]
+pub enum Trunk {
+    /// IMPALA trunk.
+    Impala(ImpalaTrunk),
+    /// rl-starter-files CNN.
+    MinigridCnn(MinigridCnn),
+}
+
+impl Trunk {
+    /// # Shapes
+    /// `x: [B, C, H, W] -> [B, F]`
+    pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
+        match self {
+            Trunk::Impala(t) => t.forward(x),
+            Trunk::MinigridCnn(t) => t.forward(x),
+        }
+    }
+}
+
+/// Actor head: `Linear(F → A)` (IMPALA, orthogonal gain 0.01) or `Linear(F→64) → tanh →
+/// Linear(64 → A)` (rl-starter-files).
+#[derive(Module, Debug)]
+pub struct PolicyHead {
+    hidden: Option<Linear>,
+    out: Linear,
+}
+
+impl PolicyHead {
+    /// # Shapes
+    /// `h: [B, F] -> logits [B, A]`
+    pub fn forward(&self, h: Tensor<2>) -> Tensor<2> {
+        let h = match &self.hidden {
+            Some(l) => tanh(l.forward(h)), // [B, 64]
+            None => h,                     // [B, F]
+        };
+        self.out.forward(h) // [B, A]
+    }
+}
+
+/// Critic: one value per head, `Linear(F → H)` (IMPALA, orthogonal gain 1) or
+/// `Linear(F→64) → tanh → Linear(64 → H)` (rl-starter-files).
+#[derive(Module, Debug)]
+pub struct ValueHeads {
+    hidden: Option<Linear>,
+    out: Linear,
+}
+
+impl ValueHeads {
+    /// # Shapes
+    /// `h: [B, F] -> values [B, H]`
+    pub fn forward(&self, h: Tensor<2>) -> Tensor<2> {
+        let h = match &self.hidden {
+            Some(l) => tanh(l.forward(h)), // [B, 64]
+            None => h,                     // [B, F]
+        };
+        self.out.forward(h) // [B, H]
+    }
+}
+
+/// Trunk + policy head + n value heads.
+#[derive(Module, Debug)]
+pub struct ActorCritic {
+    trunk: Trunk,
+    policy: PolicyHead,
+    values: ValueHeads,
+    #[module(skip)]
+    num_actions: usize,
+    #[module(skip)]
+    num_heads: usize,
+}
+
+impl ActorCritic {
+    /// Builds the network for observations of shape `obs_hwc = [H, W, C]`, `num_actions` logits
+    /// and `num_heads` value heads, drawing every weight from `seed` (see [`init`]).
+    pub fn new(
+        cfg: &NetConfig,
+        obs_hwc: [usize; 3],
+        num_actions: usize,
+        num_heads: usize,
+        seed: u64,
+        device: &Device,
+    ) -> Result<Self, NetError> {
+        let [h, w, c] = obs_hwc;
+        if num_actions == 0 {
+            return Err(NetError::Empty {
+                field: "num_actions",
+            });
+        }
+        if num_heads == 0 {
+            return Err(NetError::Empty { field: "num_heads" });
+        }
+        if c == 0 || h == 0 || w == 0 {
+            return Err(NetError::Empty { field: "obs_shape" });
+        }
+        let mut rng = StdRng::seed_from_u64(seed);
+        let (trunk, policy, values) = match cfg.arch {
+            Arch::Impala => {
+                if cfg.channels.is_empty() || cfg.channels.contains(&0) {
+                    return Err(NetError::Empty {
+                        field: "net.channels",
+                    });
+                }
+                if cfg.hidden == 0 {
+                    return Err(NetError::Empty {
+                        field: "net.hidden",
+                    });
+                }
+                let trunk = ImpalaTrunk::new(
+                    c,
+                    [h, w],
+                    &cfg.channels,
+                    cfg.hidden,
+                    cfg.relu_skip,
+                    &mut rng,
+                    device,
+                );
+                // Order of draws follows the author's module order: trunk, critic, actor.
+                let critic = layers::linear(
+                    cfg.hidden,
+                    num_heads,
+                    Init::Orthogonal(1.0),
+                    &mut rng,
+                    device,
+                );
+                let actor = layers::linear(
+                    cfg.hidden,
+                    num_actions,
+                    Init::Orthogonal(0.01),
+                    &mut rng,
+                    device,
+                );
+                (
+                    Trunk::Impala(trunk),
+                    PolicyHead {
+                        hidden: None,
+                        out: actor,
+                    },
+                    ValueHeads {
+                        hidden: None,
+                        out: critic,
+                    },
+                )
+            }
+            Arch::MinigridCnn => {
+                let emb = minigrid_cnn::embedding_size(h, w).ok_or(NetError::InputTooSmall {
+                    arch: Arch::MinigridCnn,
+                    h,
+                    w,
+                    min: 7,
+                })?;
+                let trunk = MinigridCnn::new(c, &mut rng, device);
+                let a_hidden = layers::linear(emb, 64, Init::RowNormalized, &mut rng, device);
+                let a_out = layers::linear(64, num_actions, Init::RowNormalized, &mut rng, device);
+                let c_hidden = layers::linear(emb, 64, Init::RowNormalized, &mut rng, device);
+                let c_out = layers::linear(64, num_heads, Init::RowNormalized, &mut rng, device);
+                (
+                    Trunk::MinigridCnn(trunk),
+                    PolicyHead {
+                        hidden: Some(a_hidden),
+                        out: a_out,
+                    },
+                    ValueHeads {
+                        hidden: Some(c_hidden),
+                        out: c_out,
+                    },
+                )
+            }
+        };
+        Ok(Self {
+            trunk,
+            policy,
+            values,
+            num_actions,
+            num_heads,
+        })
+    }
+
+    /// Number of actions (logits).
+    pub fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+
+    /// Number of value heads.
+    pub fn num_heads(&self) -> usize {
+        self.num_heads
+    }
+
+    /// The same network with a constant critic: every head outputs `value` for every input (zero
+    /// output weights, bias = `value`). The constant-value critic of design.md's analytic tests.
+    pub fn with_constant_values(mut self, value: f32) -> Self {
+        let w = self.values.out.weight.val();
+        let device = w.device();
+        let [d_in, d_out] = w.dims();
+        self.values.out.weight = Param::from_data(
+            TensorData::new(vec![0f32; d_in * d_out], [d_in, d_out]),
+            &device,
+        );
+        self.values.out.bias = Some(Param::from_data(
+            TensorData::new(vec![value; d_out], [d_out]),
+            &device,
+        ));
+        self
+    }
+
+    /// # Shapes
+    /// `obs: [B, C, H, W] -> (logits [B, A], values [B, H])`
+    pub fn forward(&self, obs: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
+        let h = self.trunk.forward(obs); // [B, F]
+        let logits = self.policy.forward(h.clone()); // [B, A]
+        let values = self.values.forward(h); // [B, H]
+        (logits, values)
+    }
+}
+
+/// Converts `batch` u8 HWC observations (concatenated) into one f32 `[B, C, H, W]` tensor times
+/// `scale`, in a single host pass (§1.1: uint8 HWC → float CHW / 255).
+pub fn obs_to_tensor(
+    obs: &[u8],
+    batch: usize,
+    hwc: [usize; 3],
+    scale: f32,
+    device: &Device,
+) -> Tensor<4> {
+    let [h, w, c] = hwc;
+    let per = h * w * c;
+    assert_eq!(
+        obs.len(),
+        batch * per,
+        "obs_to_tensor: obs.len() must be batch × H × W × C"
+    );
+    let mut out = vec![0f32; obs.len()];
+    for b in 0..batch {
+        let src = &obs[b * per..(b + 1) * per];
+        let dst = &mut out[b * per..(b + 1) * per];
+        for y in 0..h {
+            for x in 0..w {
+                for ch in 0..c {
+                    dst[(ch * h + y) * w + x] = src[(y * w + x) * c + ch] as f32 * scale;
+                }
+            }
+        }
+    }
+    Tensor::from_data(TensorData::new(out, [batch, c, h, w]), device)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,194 @@
+//! hra-nets unit tests: parameter counts, shapes, init statistics, −∞ pooling, the relu-skip
+//! quirk, seeded determinism and backend agreement (algorithms.md §1.3).
+
+use super::*;
+use burn::module::{ModuleVisitor, Param};
+
+fn flex() -> Device {
+    Device::flex()
+}
+
+fn impala() -> NetConfig {
+    NetConfig::default()
+}
+
+fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().try_into_vec_as::<f32>().expect("f32 data")
+}
+
+#[test]
+fn impala_parameter_count_matches_the_author_net() {
+    // §1.3: 64×64×3, 15 actions, 1 head = 626,256; a 5-head critic adds 1,028.
+    let one = ActorCritic::new(&impala(), [64, 64, 3], 15, 1, 0, &flex()).expect("valid net");
+    assert_eq!(one.num_params(), 626_256);
+    let five = ActorCritic::new(&impala(), [64, 64, 3], 15, 5, 0, &flex()).expect("valid net");
+    assert_eq!(five.num_params(), 626_256 + 1_028);
+}
+
+#[test]
+fn impala_stage_counts() {
+    // stage1 9,728; stage2 41,632; stage3 46,240; fc 524,544 (§1.3).
+    let net = ActorCritic::new(&impala(), [64, 64, 3], 15, 1, 0, &flex()).expect("valid net");
+    let Trunk::Impala(t) = &net.trunk else {
+        panic!("impala trunk")
+    };
+    let counts: Vec<usize> = t.stages.iter().map(|s| s.num_params()).collect();
+    assert_eq!(counts, vec![9_728, 41_632, 46_240]);
+    assert_eq!(t.fc.num_params(), 524_544);
+    assert_eq!(net.values.num_params(), 257);
+    assert_eq!(net.policy.num_params(), 3_855);
+}
+
+#[test]
+fn output_shapes_for_every_trunk_and_input() {
+    let d = flex();
+    let cases: Vec<(NetConfig, [usize; 3])> = vec![
+        (impala(), [64, 64, 3]),
+        (impala(), [56, 56, 3]),
+        (impala(), [7, 7, 3]),
+        (
+            NetConfig {
+                arch: Arch::MinigridCnn,
+                ..impala()
+            },
+            [7, 7, 3],
+        ),
+        (
+            NetConfig {
+                arch: Arch::MinigridCnn,
+                ..impala()
+            },
+            [9, 11, 3],
+        ),
+    ];
+    for (cfg, hwc) in cases {
+        let net = ActorCritic::new(&cfg, hwc, 7, 5, 1, &d).expect("valid net");
+        let obs = vec![3u8; 4 * hwc.iter().product::<usize>()];
+        let (logits, values) = net.forward(obs_to_tensor(&obs, 4, hwc, 0.1, &d));
+        assert_eq!(logits.dims(), [4, 7], "{:?} {hwc:?}", cfg.arch);
+        assert_eq!(values.dims(), [4, 5], "{:?} {hwc:?}", cfg.arch);
+    }
+}
+
+#[test]
+fn minigrid_cnn_matches_rl_starter_sizes() {
+    assert_eq!(minigrid_cnn::embedding_size(7, 7), Some(64));
+    assert_eq!(minigrid_cnn::embedding_size(5, 5), None);
+    // conv 3→16 (2×2) 208 + 16→32 2,080 + 32→64 8,256; actor 64·64+64 + 64·7+7; critic 64·64+64 + 64·1+1.
+    let cfg = NetConfig {
+        arch: Arch::MinigridCnn,
+        ..impala()
+    };
+    let net = ActorCritic::new(&cfg, [7, 7, 3], 7, 1, 0, &flex()).expect("valid net");
+    assert_eq!(
+        net.num_params(),
+        208 + 2_080 + 8_256 + (4_160 + 455) + (4_160 + 65)
+    );
+    let err = ActorCritic::new(&cfg, [5, 5, 3], 7, 1, 0, &flex()).expect_err("too small");
+    assert!(matches!(err, NetError::InputTooSmall { .. }));
+}
+
+/// Collects every float parameter's values, in visit order.
+struct Collect(Vec<(Vec<usize>, Vec<f32>)>);
+impl ModuleVisitor for Collect {
+    fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+        let v = p.val();
+        self.0.push((v.dims().to_vec(), floats(v)));
+    }
+}
+
+#[test]
+fn init_statistics_follow_the_author() {
+    let net = ActorCritic::new(&impala(), [64, 64, 3], 15, 5, 9, &flex()).expect("valid net");
+    let Trunk::Impala(t) = &net.trunk else {
+        panic!("impala trunk")
+    };
+    // Conv weights: Xavier uniform with fan = channels × 9, zero bias.
+    let mut c = Collect(Vec::new());
+    t.stages[1].visit(&mut c);
+    let (shape, w) = &c.0[0];
+    assert_eq!(shape, &vec![32, 16, 3, 3]);
+    let bound = (6.0f32 / ((16 + 32) * 9) as f32).sqrt();
+    assert!(w.iter().all(|x| x.abs() <= bound));
+    let max = w.iter().fold(0f32, |m, x| m.max(x.abs()));
+    assert!(
+        max > 0.9 * bound,
+        "uniform fills its range: {max} vs {bound}"
+    );
+    assert!(c.0[1].1.iter().all(|b| *b == 0.0), "conv bias 0");
+    // fc: orthogonal gain √2 → W^T W = 2 I for the [2048, 256] Burn weight (columns orthogonal).
+    let w = floats(t.fc.weight.val());
+    for (a, b) in [(0usize, 0usize), (3, 3), (0, 1), (10, 200)] {
+        let dot: f32 = (0..2048).map(|i| w[i * 256 + a] * w[i * 256 + b]).sum();
+        let want = if a == b { 2.0 } else { 0.0 };
+        assert!((dot - want).abs() < 1e-3, "fc col {a}·{b} = {dot}");
+    }
+    // Actor gain 0.01: every one of the 15 output columns has norm 0.01; critic gain 1.
+    let a = floats(net.policy.out.weight.val());
+    let n0: f32 = (0..256).map(|i| a[i * 15].powi(2)).sum::<f32>().sqrt();
+    assert!((n0 - 0.01).abs() < 1e-5, "actor norm {n0}");
+    let v = floats(net.values.out.weight.val());
+    let n4: f32 = (0..256).map(|i| v[i * 5 + 4].powi(2)).sum::<f32>().sqrt();
+    assert!((n4 - 1.0).abs() < 1e-4, "critic norm {n4}");
+    assert!(
+        floats(net.values.out.bias.as_ref().expect("bias").val())
+            .iter()
+            .all(|b| *b == 0.0)
+    );
+}
+
+#[test]
+fn max_pool_pads_with_negative_infinity() {
+    // §1.5: all-negative input with padding 1 must not return 0 at the borders.
+    let d = flex();
+    let seq = impala::ConvSequence::new(1, 1, true, &mut StdRng::seed_from_u64(0), &d);
+    let x = Tensor::<4>::from_data(TensorData::new(vec![-1f32; 16], [1, 1, 4, 4]), &d);
+    let pooled = floats(seq.pool.forward(x));
+    assert_eq!(pooled, vec![-1.0; 4]);
+}
+
+#[test]
+fn relu_skip_carries_relu_of_the_input() {
+    // Zero-bias convs on an all-negative input: relu(x) = 0, so every conv sees 0 and outputs 0.
+    // Author's block: y = relu(x) + 0 = 0. Textbook block: y = x + 0 = x.
+    let d = flex();
+    let x = || Tensor::<4>::from_data(TensorData::new(vec![-2f32; 2 * 9], [1, 2, 3, 3]), &d);
+    let quirk = impala::ResBlock::new(2, true, &mut StdRng::seed_from_u64(0), &d);
+    assert!(floats(quirk.forward(x())).iter().all(|v| *v == 0.0));
+    let plain = impala::ResBlock::new(2, false, &mut StdRng::seed_from_u64(0), &d);
+    assert!(floats(plain.forward(x())).iter().all(|v| *v == -2.0));
+}
+
+fn logits_of(seed: u64, device: &Device) -> (Vec<f32>, Vec<f32>) {
+    let hwc = [7, 7, 3];
+    let net = ActorCritic::new(&impala(), hwc, 7, 3, seed, device).expect("valid net");
+    let obs: Vec<u8> = (0..2 * 147).map(|i| (i * 7 % 11) as u8).collect();
+    let (l, v) = net.forward(obs_to_tensor(&obs, 2, hwc, 0.1, device));
+    (floats(l), floats(v))
+}
+
+#[test]
+fn same_seed_same_network_different_seed_different_network() {
+    let d = flex();
+    assert_eq!(logits_of(5, &d), logits_of(5, &d));
+    assert_ne!(logits_of(5, &d).1, logits_of(6, &d).1);
+}
+
+#[test]
+#[allow(deprecated)] // Device::ndarray is deprecated upstream (burn.md G8); we support it on purpose.
+fn flex_and_ndarray_agree_on_the_same_seed() {
+    let (lf, vf) = logits_of(11, &flex());
+    let (ln, vn) = logits_of(11, &Device::ndarray());
+    for (a, b) in lf.iter().chain(&vf).zip(ln.iter().chain(&vn)) {
+        assert!((a - b).abs() <= 1e-5 * (1.0 + a.abs()), "{a} vs {b}");
+    }
+}
+
+#[test]
+fn obs_to_tensor_is_chw_times_scale() {
+    let d = flex();
+    // One 1×2×3 HWC observation: pixel (0,0) = [1,2,3], pixel (0,1) = [4,5,6].
+    let t = obs_to_tensor(&[1, 2, 3, 4, 5, 6], 1, [1, 2, 3], 0.5, &d);
+    assert_eq!(t.dims(), [1, 3, 1, 2]);
+    assert_eq!(floats(t), vec![0.5, 2.0, 1.0, 2.5, 1.5, 3.0]);
+}

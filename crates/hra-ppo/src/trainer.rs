@@ -1,0 +1,578 @@
+//! The PPO training loop with HRA advantages (algorithms.md §1.4, §4.4, §5).
+//!
+//! [`Trainer::update`] runs one iteration and reads top to bottom in numbered phases:
+//! `1. collect` (plain-device policy copy, host-side sampling), `2. advantages (hra-core)`,
+//! `3. update epochs` (autodiff device, global clipping, Adam), `4. log`.
+//! Rollout storage, GAE and minibatch assembly live on the host as plain `Vec`s (burn.md §8:
+//! no per-element tensor reads, no `select` on large device tensors, rollouts never on autodiff).
+
+use std::collections::VecDeque;
+use std::time::Instant;
+
+use burn::optim::ModuleOptimizer;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::prelude::*;
+use hra_core::{GaeInputs, ResolvedHeads, RewardScaler};
+use hra_envs::{EpisodeStats, StepOut, VecEnv};
+use hra_nets::{ActorCritic, NetConfig, obs_to_tensor};
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+
+use crate::{AdvantageConfig, PpoConfig, PpoError, clip, losses};
+
+/// Everything the trainer needs besides the environments and the device.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainerConfig {
+    /// Run seed: network init, action sampling, minibatch shuffles and level seeds derive from it.
+    pub seed: u64,
+    /// Environment steps to train for (rounded down to whole updates, at least one).
+    pub total_steps: u64,
+    /// PPO hyper-parameters.
+    pub ppo: PpoConfig,
+    /// Advantage mode and discounts.
+    pub advantage: AdvantageConfig,
+    /// Network.
+    pub net: NetConfig,
+    /// Episodes averaged for the logged return and length.
+    pub episode_window: usize,
+}
+
+/// One row of `metrics.csv`: what one update measured.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UpdateMetrics {
+    /// 1-based update index.
+    pub update: usize,
+    /// Environment steps so far (all envs).
+    pub global_step: u64,
+    /// Steps per second since the start of training (wall clock).
+    pub sps: f64,
+    /// Episodes finished so far.
+    pub episodes: u64,
+    /// Mean raw return of the last `episode_window` episodes (NaN before the first one).
+    pub episode_return: f64,
+    /// Mean length of the last `episode_window` episodes (NaN before the first one).
+    pub episode_length: f64,
+    /// Mean clipped-surrogate loss over the update's minibatches.
+    pub policy_loss: f64,
+    /// Mean over heads of the per-head value loss.
+    pub value_loss: f64,
+    /// Mean entropy.
+    pub entropy: f64,
+    /// Per-head value loss `[H]` (same order as the head discounts).
+    pub value_loss_per_head: Vec<f64>,
+    /// Per-head explained variance of the rollout's values against their λ-returns `[H]`.
+    pub explained_variance: Vec<f64>,
+    /// CleanRL's `approx_kl` estimator, averaged over minibatches.
+    pub approx_kl: f64,
+    /// Fraction of ratios outside `1 ± ε`, averaged over minibatches.
+    pub clip_fraction: f64,
+    /// Global gradient norm before clipping, averaged over minibatches.
+    pub grad_norm: f64,
+    /// Learning rate used in this update.
+    pub learning_rate: f64,
+    /// Seconds spent stepping environments (incl. reward scaling) in this update.
+    pub env_s: f64,
+    /// Seconds of rollout inference (policy forward, sampling, bootstrap values).
+    pub inference_s: f64,
+    /// Seconds of GAE, combination and standardisation.
+    pub advantage_s: f64,
+    /// Seconds of the PPO epochs (forward, backward, clipping, Adam).
+    pub update_s: f64,
+}
+
+/// Host-side, time-major rollout storage (§1.4, §5.8): `[T, N]` at `t·N + n`, `[T, N, H]` at
+/// `(t·N + n)·H + h`; `values` holds `T + 1` rows (row T = bootstrap).
+#[derive(Debug, Clone)]
+pub struct Rollout {
+    /// Observations the policy acted on, `[T, N, obs_len]` u8.
+    pub obs: Vec<u8>,
+    /// Sampled actions `[T, N]`.
+    pub actions: Vec<i64>,
+    /// Their log-probabilities under the rollout policy `[T, N]`.
+    pub logp: Vec<f32>,
+    /// Per-head values `[T + 1, N, H]`.
+    pub values: Vec<f32>,
+    /// Rewards as the heads see them (scaled if enabled) `[T, N]`.
+    pub rewards: Vec<f32>,
+    /// `[T, N]`.
+    pub terminated: Vec<bool>,
+    /// `[T, N]`.
+    pub truncated: Vec<bool>,
+    /// Per-head values of the true final observation where truncated `[T, N, H]` (else 0).
+    pub final_values: Vec<f32>,
+    /// Per-head GAE advantages `[T, N, H]`.
+    pub head_advantages: Vec<f32>,
+    /// Per-head λ-returns (value targets) `[T, N, H]`.
+    pub returns: Vec<f32>,
+    /// Combined advantage before standardisation `[T, N]`.
+    pub combined: Vec<f32>,
+    /// Advantage the policy loss uses (standardised if `norm_adv`) `[T, N]`.
+    pub policy_advantages: Vec<f32>,
+}
+
+impl Rollout {
+    fn new(t: usize, n: usize, h: usize, obs_len: usize) -> Self {
+        Self {
+            obs: vec![0; t * n * obs_len],
+            actions: vec![0; t * n],
+            logp: vec![0.0; t * n],
+            values: vec![0.0; (t + 1) * n * h],
+            rewards: vec![0.0; t * n],
+            terminated: vec![false; t * n],
+            truncated: vec![false; t * n],
+            final_values: vec![0.0; t * n * h],
+            head_advantages: vec![0.0; t * n * h],
+            returns: vec![0.0; t * n * h],
+            combined: vec![0.0; t * n],
+            policy_advantages: vec![0.0; t * n],
+        }
+    }
+}
+
+/// PPO + HRA trainer over a pool of environments on one Burn device.
+pub struct Trainer {
+    cfg: TrainerConfig,
+    heads: ResolvedHeads,
+    gammas: Vec<f64>,
+    weights: Vec<f32>,
+    hwc: [usize; 3],
+    obs_len: usize,
+    num_actions: usize,
+    device: Device,
+    train_device: Device,
+    model: Option<ActorCritic>,
+    optim: ModuleOptimizer,
+    venv: VecEnv,
+    obs: Vec<u8>,
+    final_obs: Vec<u8>,
+    step_rewards: Vec<f32>,
+    step_terminated: Vec<bool>,
+    step_truncated: Vec<bool>,
+    scaler: Option<RewardScaler>,
+    rng: StdRng,
+    buf: Rollout,
+    total_updates: usize,
+    update: usize,
+    global_step: u64,
+    episodes: u64,
+    recent: VecDeque<EpisodeStats>,
+    started: Instant,
+}
+
+/// Runs the plain-device policy on a batch of u8 observations; returns `(logits [B·A], values [B·H])`.
+fn infer(
+    model: &ActorCritic,
+    obs: &[u8],
+    batch: usize,
+    hwc: [usize; 3],
+    scale: f32,
+    device: &Device,
+) -> (Vec<f32>, Vec<f32>) {
+    let (logits, values) = model.forward(obs_to_tensor(obs, batch, hwc, scale, device));
+    (host(logits), host(values))
+}
+
+fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data().iter::<f32>().collect()
+}
+
+fn scalar(t: Tensor<1>) -> f64 {
+    t.into_data()
+        .iter::<f32>()
+        .next()
+        .map_or(f64::NAN, f64::from)
+}
+
+/// Samples one action per row of `logits` (`[B, A]`) by inverse CDF in f64; returns its log-prob.
+fn sample(
+    logits: &[f32],
+    num_actions: usize,
+    rng: &mut StdRng,
+    actions: &mut [i64],
+    logp: &mut [f32],
+) {
+    for (b, row) in logits.chunks_exact(num_actions).enumerate() {
+        let max = row.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x as f64));
+        let z: f64 = row.iter().map(|&x| (x as f64 - max).exp()).sum();
+        let log_z = max + z.ln();
+        let u: f64 = rng.random::<f64>() * z;
+        let mut acc = 0.0;
+        let mut pick = num_actions - 1;
+        for (a, &x) in row.iter().enumerate() {
+            acc += (x as f64 - max).exp();
+            if u < acc {
+                pick = a;
+                break;
+            }
+        }
+        actions[b] = pick as i64;
+        logp[b] = (row[pick] as f64 - log_z) as f32;
+    }
+}
+
+impl Trainer {
+    /// Validates the config, resolves the heads and builds the network on `device.autodiff()`.
+    /// `venv` (already reset, with its level sampler and seed) supplies the environments.
+    ///
+    /// # Errors
+    /// [`PpoError::Config`] naming the bad field; [`PpoError::Net`] if the net does not fit the
+    /// observation; [`PpoError::Config`] if the number of envs differs from `ppo.num_envs`.
+    pub fn new(cfg: TrainerConfig, venv: VecEnv, device: Device) -> Result<Self, PpoError> {
+        cfg.ppo.validate()?;
+        if venv.num_envs() != cfg.ppo.num_envs {
+            return Err(PpoError::Config(format!(
+                "ppo.num_envs = {} but the vector env has {} envs",
+                cfg.ppo.num_envs,
+                venv.num_envs()
+            )));
+        }
+        let heads = cfg.advantage.resolve()?;
+        let gammas = heads.head_gammas.as_slice().to_vec();
+        let weights = heads.weights_f32();
+        let h = gammas.len();
+        let spec = venv.spec().clone();
+        let hwc = spec.obs_shape;
+        let obs_len = spec.obs_len();
+        let train_device = device.clone().autodiff();
+        let model = ActorCritic::new(&cfg.net, hwc, spec.num_actions, h, cfg.seed, &train_device)?;
+        let optim = AdamConfig::new()
+            .with_epsilon(cfg.ppo.adam_eps as f32)
+            .init();
+        let scaler = if cfg.ppo.reward_scaling.enabled {
+            let r = &cfg.ppo.reward_scaling;
+            Some(
+                RewardScaler::new(cfg.ppo.num_envs, r.gamma, r.clip, r.epsilon)
+                    .map_err(|e| PpoError::Config(format!("ppo.reward_scaling: {e}")))?,
+            )
+        } else {
+            None
+        };
+        let (t, n) = (cfg.ppo.num_steps, cfg.ppo.num_envs);
+        let mut obs = vec![0u8; n * obs_len];
+        venv.observe(&mut obs);
+        let total_updates = ((cfg.total_steps / cfg.ppo.batch_size() as u64) as usize).max(1);
+        Ok(Self {
+            heads,
+            gammas,
+            weights,
+            hwc,
+            obs_len,
+            num_actions: spec.num_actions,
+            device,
+            train_device,
+            model: Some(model),
+            optim,
+            venv,
+            obs,
+            final_obs: vec![0u8; n * obs_len],
+            step_rewards: vec![0.0; n],
+            step_terminated: vec![false; n],
+            step_truncated: vec![false; n],
+            scaler,
+            rng: StdRng::seed_from_u64(
+                cfg.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(1),
+            ),
+            buf: Rollout::new(t, n, h, obs_len),
+            total_updates,
+            update: 0,
+            global_step: 0,
+            episodes: 0,
+            recent: VecDeque::new(),
+            started: Instant::now(),
+            cfg,
+        })
+    }
+
+    /// Number of updates the run will make (`total_steps / (N·T)`, at least 1).
+    pub fn total_updates(&self) -> usize {
+        self.total_updates
+    }
+
+    /// Updates done so far.
+    pub fn updates_done(&self) -> usize {
+        self.update
+    }
+
+    /// The resolved heads: learned discounts and combiner weights.
+    pub fn heads(&self) -> &ResolvedHeads {
+        &self.heads
+    }
+
+    /// The last rollout (after an update: its advantages and returns).
+    pub fn rollout(&self) -> &Rollout {
+        &self.buf
+    }
+
+    /// The current network (on the autodiff device).
+    pub fn model(&self) -> &ActorCritic {
+        self.model
+            .as_ref()
+            .expect("the model is only taken out during an optimizer step")
+    }
+
+    /// Replaces the network (e.g. a constant-value critic in analytic tests). The optimizer state
+    /// is kept; the new module must have the same structure.
+    pub fn set_model(&mut self, model: ActorCritic) {
+        self.model = Some(model.fork(&self.train_device));
+    }
+
+    /// The plain-device per-head values of a batch of observations, `[B·H]`.
+    pub fn values_of(&self, obs: &[u8], batch: usize) -> Vec<f32> {
+        let policy = self.model().valid();
+        infer(
+            &policy,
+            obs,
+            batch,
+            self.hwc,
+            self.cfg.net.obs_scale,
+            &self.device,
+        )
+        .1
+    }
+
+    /// One PPO iteration: collect N×T steps, compute HRA advantages, run the epochs, log.
+    ///
+    /// # Errors
+    /// An environment's level generator gave up ([`PpoError::Env`]).
+    pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
+        let (t_len, n) = (self.cfg.ppo.num_steps, self.cfg.ppo.num_envs);
+        let h = self.gammas.len();
+        let (hwc, scale, obs_len) = (self.hwc, self.cfg.net.obs_scale, self.obs_len);
+        let (mut env_s, mut inference_s) = (0.0, 0.0);
+
+        // 1. collect (§1.4 steps 1–2): act with a plain-device copy (burn.md G12), no autodiff graph.
+        let policy = self.model().valid();
+        let mut dones = vec![false; n];
+        let mut pending_final: Vec<(usize, usize)> = Vec::new(); // (t, env) truncations to bootstrap
+        let mut final_obs: Vec<u8> = Vec::new();
+        for t in 0..t_len {
+            let clock = Instant::now();
+            let row = t * n;
+            self.buf.obs[row * obs_len..(row + n) * obs_len].copy_from_slice(&self.obs);
+            let (logits, values) = infer(&policy, &self.obs, n, hwc, scale, &self.device);
+            self.buf.values[row * h..(row + n) * h].copy_from_slice(&values);
+            sample(
+                &logits,
+                self.num_actions,
+                &mut self.rng,
+                &mut self.buf.actions[row..row + n],
+                &mut self.buf.logp[row..row + n],
+            );
+            inference_s += clock.elapsed().as_secs_f64();
+
+            let clock = Instant::now();
+            let actions: Vec<usize> = self.buf.actions[row..row + n]
+                .iter()
+                .map(|&a| a as usize)
+                .collect();
+            self.venv.step(
+                &actions,
+                StepOut {
+                    obs: &mut self.obs,
+                    rewards: &mut self.step_rewards,
+                    terminated: &mut self.step_terminated,
+                    truncated: &mut self.step_truncated,
+                    final_obs: &mut self.final_obs,
+                },
+            )?;
+            self.buf.terminated[row..row + n].copy_from_slice(&self.step_terminated);
+            self.buf.truncated[row..row + n].copy_from_slice(&self.step_truncated);
+            for i in 0..n {
+                let (term, trunc) = (self.step_terminated[i], self.step_truncated[i]);
+                dones[i] = term || trunc;
+                if self.cfg.ppo.bootstrap_truncation && trunc && !term {
+                    pending_final.push((t, i));
+                    final_obs.extend_from_slice(&self.final_obs[i * obs_len..(i + 1) * obs_len]);
+                }
+            }
+            let rewards = &mut self.buf.rewards[row..row + n];
+            match self.scaler.as_mut() {
+                Some(s) => s.scale(&self.step_rewards, &dones, rewards),
+                None => rewards.copy_from_slice(&self.step_rewards),
+            }
+            env_s += clock.elapsed().as_secs_f64();
+        }
+        let clock = Instant::now();
+        // Bootstrap V(obs[T]) with the same (pre-update) parameters (§5.2).
+        let (_, last) = infer(&policy, &self.obs, n, hwc, scale, &self.device);
+        self.buf.values[t_len * n * h..].copy_from_slice(&last);
+        // V_i(true final obs) for every head, for time-limit bootstrapping (§5.3).
+        self.buf.final_values.fill(0.0);
+        if !pending_final.is_empty() {
+            let (_, fv) = infer(
+                &policy,
+                &final_obs,
+                pending_final.len(),
+                hwc,
+                scale,
+                &self.device,
+            );
+            for (k, &(t, i)) in pending_final.iter().enumerate() {
+                let at = (t * n + i) * h;
+                self.buf.final_values[at..at + h].copy_from_slice(&fv[k * h..(k + 1) * h]);
+            }
+        }
+        drop(policy);
+        inference_s += clock.elapsed().as_secs_f64();
+        for ep in self.venv.drain_episodes() {
+            self.episodes += 1;
+            self.recent.push_back(ep);
+            if self.recent.len() > self.cfg.episode_window.max(1) {
+                self.recent.pop_front();
+            }
+        }
+        self.global_step += (t_len * n) as u64;
+
+        // 2. advantages (hra-core): per-head GAE(γ_i, λ), combine, standardise once (§5.5).
+        let clock = Instant::now();
+        let inputs = GaeInputs {
+            num_envs: n,
+            gammas: &self.gammas,
+            lambda: f64::from(self.cfg.ppo.gae_lambda),
+            rewards: &self.buf.rewards,
+            terminated: &self.buf.terminated,
+            truncated: &self.buf.truncated,
+            values: &self.buf.values,
+            final_values: self
+                .cfg
+                .ppo
+                .bootstrap_truncation
+                .then_some(&self.buf.final_values[..]),
+        };
+        hra_core::multi_head_gae(
+            &inputs,
+            &mut self.buf.head_advantages,
+            &mut self.buf.returns,
+        );
+        hra_core::combine::combine(
+            &self.buf.head_advantages,
+            &self.weights,
+            &mut self.buf.combined,
+        );
+        self.buf
+            .policy_advantages
+            .copy_from_slice(&self.buf.combined);
+        if self.cfg.ppo.norm_adv {
+            hra_core::standardize(&mut self.buf.policy_advantages);
+        }
+        let advantage_s = clock.elapsed().as_secs_f64();
+
+        // 3. update epochs (§1.4 step 5): fresh permutation per epoch, minibatches built on the host.
+        let clock = Instant::now();
+        let ppo = self.cfg.ppo.clone();
+        let lr = if ppo.anneal_lr {
+            ppo.learning_rate * (1.0 - self.update as f64 / self.total_updates as f64)
+        } else {
+            ppo.learning_rate
+        };
+        let batch = ppo.batch_size();
+        let mb = ppo.minibatch_size();
+        let mut order: Vec<usize> = (0..batch).collect();
+        let mut sums = [0f64; 6]; // policy, value, entropy, kl, clipfrac, grad norm
+        let mut head_sums = vec![0f64; h];
+        let mut count = 0usize;
+        let dev = self.train_device.clone();
+        let mut mb_obs = vec![0u8; mb * obs_len];
+        let (mut mb_act, mut mb_logp, mut mb_adv) =
+            (vec![0i64; mb], vec![0f32; mb], vec![0f32; mb]);
+        let (mut mb_v, mut mb_ret) = (vec![0f32; mb * h], vec![0f32; mb * h]);
+        for _epoch in 0..ppo.epochs {
+            order.shuffle(&mut self.rng);
+            for chunk in order.chunks_exact(mb) {
+                for (k, &i) in chunk.iter().enumerate() {
+                    mb_obs[k * obs_len..(k + 1) * obs_len]
+                        .copy_from_slice(&self.buf.obs[i * obs_len..(i + 1) * obs_len]);
+                    mb_act[k] = self.buf.actions[i];
+                    mb_logp[k] = self.buf.logp[i];
+                    mb_adv[k] = self.buf.policy_advantages[i];
+                    mb_v[k * h..(k + 1) * h].copy_from_slice(&self.buf.values[i * h..(i + 1) * h]);
+                    mb_ret[k * h..(k + 1) * h]
+                        .copy_from_slice(&self.buf.returns[i * h..(i + 1) * h]);
+                }
+                let obs = obs_to_tensor(&mb_obs, mb, hwc, scale, &dev); // [mb, C, H, W]
+                let actions =
+                    Tensor::<2, Int>::from_data(TensorData::new(mb_act.clone(), [mb, 1]), &dev); // [mb, 1]
+                let old_logp = Tensor::<1>::from_data(TensorData::new(mb_logp.clone(), [mb]), &dev); // [mb]
+                let adv = Tensor::<1>::from_data(TensorData::new(mb_adv.clone(), [mb]), &dev); // [mb]
+                let old_v = Tensor::<2>::from_data(TensorData::new(mb_v.clone(), [mb, h]), &dev); // [mb, H]
+                let ret = Tensor::<2>::from_data(TensorData::new(mb_ret.clone(), [mb, h]), &dev); // [mb, H]
+
+                let model = self.model.take().expect("model present between steps");
+                let (logits, values) = model.forward(obs); // [mb, A], [mb, H]
+                let new_logp = losses::log_prob(logits.clone(), actions); // [mb]
+                let entropy = losses::entropy(logits); // [1]
+                let (pg, ratio) = losses::policy_loss(new_logp, old_logp, adv, ppo.clip_coef); // [1], [mb]
+                let vl = losses::value_loss_per_head(
+                    values,
+                    old_v,
+                    ret,
+                    ppo.clip_value_loss.then_some(ppo.clip_coef),
+                ); // [H]
+                let total = losses::total_loss(
+                    pg.clone(),
+                    vl.clone(),
+                    entropy.clone(),
+                    ppo.vf_coef,
+                    ppo.ent_coef,
+                ); // [1]
+
+                sums[0] += scalar(pg.detach());
+                let vl_host: Vec<f64> = host(vl.detach()).into_iter().map(f64::from).collect();
+                sums[1] += vl_host.iter().sum::<f64>() / h as f64;
+                for (s, v) in head_sums.iter_mut().zip(&vl_host) {
+                    *s += v;
+                }
+                sums[2] += scalar(entropy.detach());
+                let (kl, frac) = losses::ratio_stats(&host(ratio.detach()), ppo.clip_coef);
+                sums[3] += kl;
+                sums[4] += frac;
+
+                let grads = GradientsParams::from_grads(total.backward(), &model);
+                let (grads, norm) = clip::clip_global_norm(&model, grads, ppo.max_grad_norm);
+                sums[5] += norm.map_or(0.0, scalar);
+                self.model = Some(self.optim.step(lr, model, grads));
+                count += 1;
+            }
+        }
+        let update_s = clock.elapsed().as_secs_f64();
+        self.update += 1;
+
+        // 4. log
+        let values_t = &self.buf.values[..t_len * n * h];
+        let explained_variance = (0..h)
+            .map(|k| hra_core::stats::explained_variance_of_head(values_t, &self.buf.returns, h, k))
+            .collect();
+        let c = count.max(1) as f64;
+        let (ret_mean, len_mean) = if self.recent.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            let k = self.recent.len() as f64;
+            (
+                self.recent.iter().map(|e| e.episode_return).sum::<f64>() / k,
+                self.recent.iter().map(|e| e.length as f64).sum::<f64>() / k,
+            )
+        };
+        Ok(UpdateMetrics {
+            update: self.update,
+            global_step: self.global_step,
+            sps: self.global_step as f64 / self.started.elapsed().as_secs_f64().max(1e-9),
+            episodes: self.episodes,
+            episode_return: ret_mean,
+            episode_length: len_mean,
+            policy_loss: sums[0] / c,
+            value_loss: sums[1] / c,
+            entropy: sums[2] / c,
+            value_loss_per_head: head_sums.iter().map(|s| s / c).collect(),
+            explained_variance,
+            approx_kl: sums[3] / c,
+            clip_fraction: sums[4] / c,
+            grad_norm: sums[5] / c,
+            learning_rate: lr,
+            env_s,
+            inference_s,
+            advantage_s,
+            update_s,
+        })
+    }
+}

@@ -1,0 +1,245 @@
+//! `hra train CONFIG [--set path=value]… [--out DIR]`: resolve the config, write it into the run
+//! directory, train with a progress display, write `metrics.csv` (one row per update) and
+//! `summary.json`.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result};
+use hra_ppo::{Trainer, UpdateMetrics};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde_json::json;
+
+use crate::InputError;
+use crate::config::{self, RunConfig};
+
+/// Arguments of `hra train`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Run config (JSON), e.g. configs/minigrid-multiroom.json.
+    pub config: PathBuf,
+    /// Override a field: --set ppo.learning_rate=3e-4 --set advantage.mode=hra-hyp (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Run directory (default: runs/<name>-s<seed>-<unix time>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Resolve and check the config, print it, and exit without training.
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// Writes `bytes` to `path` crash-safely: a temp file in the same directory, then rename.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+}
+
+fn csv_header(heads: usize) -> String {
+    let mut cols: Vec<String> = [
+        "update",
+        "global_step",
+        "sps",
+        "episodes",
+        "episode_return",
+        "episode_length",
+        "policy_loss",
+        "value_loss",
+        "entropy",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    cols.extend((0..heads).map(|h| format!("value_loss_h{h}")));
+    cols.extend((0..heads).map(|h| format!("explained_variance_h{h}")));
+    cols.extend(
+        [
+            "approx_kl",
+            "clip_fraction",
+            "grad_norm",
+            "learning_rate",
+            "env_s",
+            "inference_s",
+            "advantage_s",
+            "update_s",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    cols.join(",")
+}
+
+fn csv_row(m: &UpdateMetrics) -> String {
+    let mut cols = vec![
+        m.update.to_string(),
+        m.global_step.to_string(),
+        format!("{:.1}", m.sps),
+        m.episodes.to_string(),
+        m.episode_return.to_string(),
+        m.episode_length.to_string(),
+        m.policy_loss.to_string(),
+        m.value_loss.to_string(),
+        m.entropy.to_string(),
+    ];
+    cols.extend(m.value_loss_per_head.iter().map(|v| v.to_string()));
+    cols.extend(m.explained_variance.iter().map(|v| v.to_string()));
+    cols.extend([
+        m.approx_kl.to_string(),
+        m.clip_fraction.to_string(),
+        m.grad_norm.to_string(),
+        m.learning_rate.to_string(),
+        format!("{:.6}", m.env_s),
+        format!("{:.6}", m.inference_s),
+        format!("{:.6}", m.advantage_s),
+        format!("{:.6}", m.update_s),
+    ]);
+    cols.join(",")
+}
+
+/// Runs `hra train`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    let origin = args.config.display().to_string();
+    let value = config::load_value(&args.config, &args.sets)?;
+    let cfg: RunConfig = config::from_value(value, &origin)?;
+    let resolved = cfg.resolve()?;
+    let cfg = resolved.config;
+    let resolved_json =
+        serde_json::to_string_pretty(&cfg).context("serialising the resolved config")?;
+    if args.check {
+        println!("{resolved_json}");
+        return Ok(ExitCode::SUCCESS);
+    }
+
+    let run_dir = match &args.out {
+        Some(dir) => dir.clone(),
+        None => {
+            let secs = SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .map(|d| d.as_secs())
+                .unwrap_or(0);
+            PathBuf::from("runs").join(format!("{}-s{}-{secs}", cfg.name, cfg.seed))
+        }
+    };
+    if run_dir.join("metrics.csv").exists() {
+        return Err(InputError::new(format!(
+            "--out {}: this directory already holds a run (metrics.csv); choose another directory",
+            run_dir.display()
+        )));
+    }
+    fs::create_dir_all(&run_dir)
+        .with_context(|| format!("creating run directory {}", run_dir.display()))?;
+    // The resolved config is saved before step 0 (design.md "Config and CLI").
+    write_atomic(&run_dir.join("config.json"), resolved_json.as_bytes())?;
+
+    if cfg.threads > 0 {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(cfg.threads)
+            .build_global()
+            .context("configuring the compute thread pool")?;
+    }
+    let device = crate::backend::device(&cfg.backend).map_err(InputError::new)?;
+    let venv = hra_envs::VecEnv::new(&cfg.vec_env_config(resolved.obs)?)
+        .context("building the environments")?;
+    let mut trainer = Trainer::new(cfg.trainer_config(), venv, device)
+        .map_err(|e| InputError::new(e.to_string()))?;
+    let heads = resolved.heads;
+    let total = trainer.total_updates();
+    let steps_total = (total * cfg.ppo.batch_size()) as u64;
+
+    let metrics_path = run_dir.join("metrics.csv");
+    let file = File::create(&metrics_path)
+        .with_context(|| format!("creating {}", metrics_path.display()))?;
+    let mut csv = BufWriter::new(file);
+    writeln!(csv, "{}", csv_header(heads.head_gammas.len())).context("writing metrics.csv")?;
+
+    let tty = std::io::stdout().is_terminal();
+    let bar = if tty {
+        let bar = ProgressBar::new(steps_total);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps  {msg}",
+            )
+            .context("progress template")?,
+        );
+        Some(bar)
+    } else {
+        println!(
+            "hra train: {} on {} ({}), {} updates of {} steps, heads γ = {:?}, weights = {:?}, run dir {}",
+            cfg.env.id,
+            cfg.backend,
+            serde_json::to_value(cfg.advantage.mode)
+                .ok()
+                .and_then(|v| v.as_str().map(String::from))
+                .unwrap_or_default(),
+            total,
+            cfg.ppo.batch_size(),
+            heads.head_gammas.as_slice(),
+            heads.weights,
+            run_dir.display()
+        );
+        None
+    };
+
+    let started = Instant::now();
+    let mut last: Option<UpdateMetrics> = None;
+    let mut times = [0f64; 4];
+    for _ in 0..total {
+        let m = trainer.update().context("training update")?;
+        writeln!(csv, "{}", csv_row(&m)).context("writing metrics.csv")?;
+        csv.flush().context("flushing metrics.csv")?;
+        times[0] += m.env_s;
+        times[1] += m.inference_s;
+        times[2] += m.advantage_s;
+        times[3] += m.update_s;
+        let msg = format!(
+            "SPS {:.0}  return {:.3}  episodes {}",
+            m.sps, m.episode_return, m.episodes
+        );
+        match &bar {
+            Some(bar) => {
+                bar.set_position(m.global_step);
+                bar.set_message(msg);
+            }
+            None => println!("update {}/{total}  step {}  {msg}", m.update, m.global_step),
+        }
+        last = Some(m);
+    }
+    if let Some(bar) = &bar {
+        bar.finish();
+    }
+    let wall = started.elapsed().as_secs_f64();
+    let last = last.context("no update ran")?;
+    let summary = json!({
+        "name": cfg.name,
+        "seed": cfg.seed,
+        "backend": cfg.backend,
+        "threads": cfg.threads,
+        "env": cfg.env.id,
+        "mode": cfg.advantage.mode,
+        "head_gammas": heads.head_gammas.as_slice(),
+        "weights": heads.weights,
+        "updates": last.update,
+        "global_step": last.global_step,
+        "episodes": last.episodes,
+        "final_episode_return": last.episode_return,
+        "final_episode_length": last.episode_length,
+        "wall_s": wall,
+        "sps": last.global_step as f64 / wall.max(1e-9),
+        "time_s": {"env": times[0], "inference": times[1], "advantage": times[2], "update": times[3]},
+    });
+    let text = serde_json::to_string_pretty(&summary).context("serialising summary.json")?;
+    write_atomic(&run_dir.join("summary.json"), text.as_bytes())?;
+    println!(
+        "done: {} steps in {wall:.1} s ({:.0} SPS), final return {:.3}; run dir {}",
+        last.global_step,
+        last.global_step as f64 / wall.max(1e-9),
+        last.episode_return,
+        run_dir.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}

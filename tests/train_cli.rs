@@ -1,0 +1,299 @@
+//! `hra train` end to end: every tiny config on every CPU backend, the run directory's files,
+//! bad-config errors (exit code 2, message naming the field), determinism of metrics.csv, and the
+//! slow learning test behind `HRA_SLOW_TESTS=1`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn hra() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_hra"))
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hra-train-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn train(config: &Path, out: &Path, sets: &[&str]) -> Output {
+    let mut cmd = hra();
+    cmd.current_dir(root())
+        .arg("train")
+        .arg(config)
+        .arg("--out")
+        .arg(out);
+    for s in sets {
+        cmd.arg("--set").arg(s);
+    }
+    cmd.output().expect("run hra")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn tiny_configs() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("configs/tiny"))
+        .expect("configs/tiny")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    v.sort();
+    assert!(v.len() >= 4, "configs/tiny holds the smoke configs");
+    v
+}
+
+fn check_run_dir(dir: &Path, o: &Output) {
+    assert!(o.status.success(), "{}", text(o));
+    let cfg: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("config.json")).expect("config.json"),
+    )
+    .expect("json");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json")).expect("summary.json"),
+    )
+    .expect("json");
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    let updates = summary["updates"].as_u64().expect("updates");
+    assert_eq!(
+        lines.len() as u64,
+        1 + updates,
+        "one row per update plus the header"
+    );
+    let per_update =
+        cfg["ppo"]["num_envs"].as_u64().expect("n") * cfg["ppo"]["num_steps"].as_u64().expect("t");
+    assert_eq!(
+        updates,
+        cfg["total_steps"].as_u64().expect("total") / per_update
+    );
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "global_step",
+        "sps",
+        "episode_return",
+        "policy_loss",
+        "value_loss_h0",
+        "explained_variance_h0",
+        "approx_kl",
+        "clip_fraction",
+        "learning_rate",
+    ] {
+        assert!(
+            header.contains(&col),
+            "metrics.csv has column {col}: {header:?}"
+        );
+    }
+    let heads = cfg["advantage"]["gammas"].as_array().expect("gammas").len();
+    assert_eq!(
+        header
+            .iter()
+            .filter(|c| c.starts_with("value_loss_h"))
+            .count(),
+        heads
+    );
+    for row in &lines[1..] {
+        assert_eq!(row.split(',').count(), header.len());
+    }
+}
+
+#[test]
+fn every_tiny_config_trains_on_flex_and_ndarray() {
+    for config in tiny_configs() {
+        for backend in ["flex", "ndarray"] {
+            let stem = config
+                .file_stem()
+                .expect("stem")
+                .to_string_lossy()
+                .to_string();
+            let dir = scratch(&format!("{stem}-{backend}"));
+            let o = train(&config, &dir, &[&format!("backend={backend}")]);
+            check_run_dir(&dir, &o);
+            let cfg = std::fs::read_to_string(dir.join("config.json")).expect("config");
+            assert!(
+                cfg.contains(&format!("\"backend\": \"{backend}\"")),
+                "resolved config records the --set"
+            );
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
+}
+
+/// metrics.csv without the wall-clock columns (sps and the *_s timings).
+fn deterministic_columns(csv: &str) -> Vec<String> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let keep: Vec<bool> = header
+        .iter()
+        .map(|c| *c != "sps" && !c.ends_with("_s"))
+        .collect();
+    lines
+        .map(|l| {
+            l.split(',')
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+#[test]
+fn same_seed_twice_gives_identical_metrics() {
+    let config = root().join("configs/tiny/multiroom-hra-avg.json");
+    let sets = ["total_steps=320"];
+    let (a, b, c) = (scratch("det-a"), scratch("det-b"), scratch("det-c"));
+    check_run_dir(&a, &train(&config, &a, &sets));
+    check_run_dir(&b, &train(&config, &b, &sets));
+    check_run_dir(&c, &train(&config, &c, &["total_steps=320", "seed=2"]));
+    let read = |d: &Path| {
+        deterministic_columns(&std::fs::read_to_string(d.join("metrics.csv")).expect("csv"))
+    };
+    assert_eq!(
+        read(&a),
+        read(&b),
+        "same seed, same CPU backend → identical metrics"
+    );
+    assert_ne!(read(&a), read(&c), "a different seed changes the run");
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+fn expect_input_error(o: &Output, needle: &str) {
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "bad input exits with 2: {}",
+        text(o)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(needle), "message names `{needle}`: {err}");
+}
+
+#[test]
+fn bad_configs_fail_before_training_naming_the_field() {
+    let config = root().join("configs/tiny/multiroom-ppo.json");
+    let out = scratch("bad");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["ppo.num_envs=\"four\""], "ppo.num_envs"),
+        (
+            vec!["advantage.mode=hra-avg", "advantage.gammas=[0.9, 1.0]"],
+            "must lie in [0, 1)",
+        ),
+        (
+            vec!["advantage.mode=hra-avg", "advantage.gammas=[0.99, 0.9]"],
+            "ascending",
+        ),
+        (vec!["ppo.minibatches=3"], "ppo.minibatches"),
+        (vec!["env.id=MiniGrid-Nope-v0"], "env.id"),
+        (vec!["backend=cuda"], "backend"),
+        (vec!["advantage.mode=hra-avg-ish"], "advantage.mode"),
+        (vec!["advantage.gammas=[0.9, 0.99]"], "advantage.gammas"), // ppo needs one γ
+        (vec!["ppo.learning_rate=-1"], "ppo.learning_rate"),
+        (vec!["ppo.minibatchs=4"], "minibatchs"),
+        (vec!["ppo.epochs"], "--set"),
+    ];
+    for (sets, needle) in cases {
+        let o = train(&config, &out, &sets);
+        expect_input_error(&o, needle);
+        assert!(
+            !out.join("metrics.csv").exists(),
+            "nothing trained for {sets:?}"
+        );
+    }
+    // An unknown field in the file itself.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&config).expect("config")).expect("json");
+    v["ppo"]["learning_rat"] = serde_json::json!(0.1);
+    let dir = scratch("bad-file");
+    std::fs::create_dir_all(&dir).expect("dir");
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, serde_json::to_string(&v).expect("json")).expect("write");
+    let o = train(&bad, &dir.join("run"), &[]);
+    expect_input_error(&o, "ppo.learning_rat");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn every_shipped_config_resolves() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(root().join("configs")).expect("configs") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_some_and(|e| e == "json") {
+            let o = hra()
+                .current_dir(root())
+                .arg("train")
+                .arg(&path)
+                .arg("--check")
+                .output()
+                .expect("run");
+            assert!(o.status.success(), "{}: {}", path.display(), text(&o));
+            n += 1;
+        }
+    }
+    assert!(n >= 4);
+    // The paper's variants are config changes (Fig. 10/11): PPO, HRA-Hyp, aux via --set.
+    let base = root().join("configs/minigrid-multiroom.json");
+    for sets in [
+        vec!["advantage.mode=ppo", "advantage.gammas=[0.99]"],
+        vec!["advantage.mode=hra-hyp"],
+        vec![
+            "advantage.mode=hra-hyp",
+            "advantage.hyp.gammas_are=abscissae",
+        ],
+        vec!["advantage.mode=multi-horizon-aux"],
+        vec!["backend=ndarray"],
+    ] {
+        let mut cmd = hra();
+        cmd.current_dir(root())
+            .arg("train")
+            .arg(&base)
+            .arg("--check");
+        for s in &sets {
+            cmd.arg("--set").arg(s);
+        }
+        let o = cmd.output().expect("run");
+        assert!(o.status.success(), "{sets:?}: {}", text(&o));
+    }
+}
+
+/// Slow: on MultiRoom-N2-S4 the mean training return exceeds 0.5 within 300k steps.
+#[test]
+fn learns_multiroom_n2_s4_within_300k_steps() {
+    if std::env::var("HRA_SLOW_TESTS").as_deref() != Ok("1") {
+        eprintln!("skipped: set HRA_SLOW_TESTS=1 to run the learning test");
+        return;
+    }
+    let dir = scratch("learn");
+    let o = train(
+        &root().join("configs/minigrid-multiroom.json"),
+        &dir,
+        &["total_steps=300000"],
+    );
+    check_run_dir(&dir, &o);
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).expect("csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let col = header
+        .iter()
+        .position(|c| *c == "episode_return")
+        .expect("column");
+    let best = lines
+        .filter_map(|l| l.split(',').nth(col).and_then(|v| v.parse::<f64>().ok()))
+        .filter(|v| v.is_finite())
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(
+        best > 0.5,
+        "mean training return (last 100 episodes) reached only {best}"
+    );
+}
