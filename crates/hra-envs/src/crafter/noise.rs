@@ -79,16 +79,15 @@ impl OpenSimplex {
         g[0] * dx + g[1] * dy + g[2] * dz
     }
 
+    /// `attn⁴ · (g · d)` with `attn = 2 − |d|²`, or 0 where `attn ≤ 0`. Branch-free: the clamped
+    /// attenuation makes the product exactly ±0 there, which adds nothing, so the sum equals the
+    /// reference's skip-if-not-positive (region branches are unpredictable enough already).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn contrib(&self, xsb: i64, ysb: i64, zsb: i64, dx: f64, dy: f64, dz: f64) -> f64 {
-        let attn = 2.0 - dx * dx - dy * dy - dz * dz;
-        if attn > 0.0 {
-            let a2 = attn * attn;
-            a2 * a2 * self.extrapolate(xsb, ysb, zsb, dx, dy, dz)
-        } else {
-            0.0
-        }
+        let attn = (2.0 - dx * dx - dy * dy - dz * dz).max(0.0);
+        let a2 = attn * attn;
+        a2 * a2 * self.extrapolate(xsb, ysb, zsb, dx, dy, dz)
     }
 
     /// 3-D noise at (x, y, z), roughly in [−1, 1].
