@@ -104,7 +104,7 @@ const GOOD: &str = r#"{"gammas": [0.9, 0.99], "lambda": 0.95, "combine": "mean",
 fn malformed_inputs_name_the_field() {
     assert_eq!(run(GOOD, &[]).0, 0);
     // wrong shape
-    assert_rejected(&GOOD.replace("[[1.0, 1.0]]]", "[[1.0]]]"), "values[1][1]");
+    assert_rejected(&GOOD.replace("[1.0, 1.0]]]", "[1.0]]]"), "values[1][1]");
     assert_rejected(
         &GOOD.replace(r#""rewards": [[1.0, 0.0]]"#, r#""rewards": [[1.0]]"#),
         "terminated[0]",

@@ -87,6 +87,10 @@ fn from_value<T: for<'de> Deserialize<'de>>(
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Batch {
+    /// The fixture file's description of the schema (ignored).
+    #[allow(dead_code)]
+    #[serde(default)]
+    schema: Option<serde_json::Value>,
     cases: Vec<Case>,
 }
 
