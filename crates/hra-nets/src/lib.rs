@@ -94,6 +94,9 @@ pub enum NetError {
 }
 
 /// Trunk variants.
+// One trunk per model: the variants' size difference costs nothing, and boxing would hide the
+// module from Burn's derive.
+#[allow(clippy::large_enum_variant)]
 #[derive(Module, Debug)]
 pub enum Trunk {
     /// IMPALA trunk.

@@ -83,9 +83,9 @@ impl PpoConfig {
             }
         }
         let batch = self.batch_size();
-        if batch % self.minibatches != 0 {
+        if !batch.is_multiple_of(self.minibatches) {
             let divisors: Vec<String> = (1..=batch.min(64))
-                .filter(|d| batch % d == 0)
+                .filter(|d| batch.is_multiple_of(*d))
                 .map(|d| d.to_string())
                 .collect();
             return bad(

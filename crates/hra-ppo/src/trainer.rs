@@ -378,9 +378,9 @@ impl Trainer {
             )?;
             self.buf.terminated[row..row + n].copy_from_slice(&self.step_terminated);
             self.buf.truncated[row..row + n].copy_from_slice(&self.step_truncated);
-            for i in 0..n {
+            for (i, done) in dones.iter_mut().enumerate() {
                 let (term, trunc) = (self.step_terminated[i], self.step_truncated[i]);
-                dones[i] = term || trunc;
+                *done = term || trunc;
                 if self.cfg.ppo.bootstrap_truncation && trunc && !term {
                     pending_final.push((t, i));
                     final_obs.extend_from_slice(&self.final_obs[i * obs_len..(i + 1) * obs_len]);

@@ -158,7 +158,14 @@ fn check_constant_critic(period: u32, truncate: bool, bootstrap: bool) {
     let r = trainer.rollout();
     let h = gammas.len();
     for (k, &g) in gammas.iter().enumerate() {
-        let want = expected_advantage(t_len, period as usize, g, 0.95, c as f64, bootstrap && truncate);
+        let want = expected_advantage(
+            t_len,
+            period as usize,
+            g,
+            0.95,
+            c as f64,
+            bootstrap && truncate,
+        );
         for t in 0..t_len {
             for e in 0..n {
                 let got = r.head_advantages[(t * n + e) * h + k] as f64;
