@@ -297,3 +297,18 @@ fn learns_multiroom_n2_s4_within_300k_steps() {
         "mean training return (last 100 episodes) reached only {best}"
     );
 }
+
+/// wgpu smoke test (CI job with `--features wgpu` and Debian's `mesa-vulkan-drivers` for the
+/// lavapipe software Vulkan device, burn.md §7). Not compiled without the feature.
+#[cfg(feature = "wgpu")]
+#[test]
+fn tiny_config_trains_on_wgpu() {
+    let dir = scratch("wgpu");
+    let o = train(
+        &root().join("configs/tiny/multiroom-ppo.json"),
+        &dir,
+        &["backend=wgpu"],
+    );
+    check_run_dir(&dir, &o);
+    let _ = std::fs::remove_dir_all(&dir);
+}
