@@ -10,6 +10,7 @@ pub struct InputError(pub String);
 
 impl InputError {
     /// Wraps a message into an `anyhow::Error` that exits with code 2.
+    #[allow(clippy::new_ret_no_self)] // returns the anyhow wrapper every command propagates
     pub fn new(message: impl Into<String>) -> anyhow::Error {
         anyhow::Error::new(InputError(message.into()))
     }

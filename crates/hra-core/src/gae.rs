@@ -199,25 +199,38 @@ pub fn multi_head_gae(inputs: &GaeInputs<'_>, advantages: &mut [f32], returns: &
             gamma_lambda[j] = gamma[j] * lambda;
         }
         let mut carry = [0.0f64; BLOCK];
+        // Per-element episode-end masks of the current row, gathered from the per-env flags so the
+        // arithmetic loop below runs over contiguous arrays without branches.
+        let mut keep_bootstrap = [0.0f64; BLOCK];
+        let mut keep_trace = [0.0f64; BLOCK];
+        let mut from_final = [false; BLOCK];
+        let mut reward = [0.0f64; BLOCK];
         for t in (0..steps).rev() {
             let at = t * row + block_start;
-            let v_t = &values[at..at + len];
-            let v_next = &values[at + row..at + row + len];
-            let v_final = final_values.map(|f| &f[at..at + len]);
-            let adv = &mut advantages[at..at + len];
-            let ret = &mut returns[at..at + len];
             for j in 0..len {
                 let i = t * num_envs + env_of[j];
                 let (term, trunc) = (terminated[i], truncated[i]);
-                // Where the bootstrap value comes from, and whether the trace continues.
-                let (next_value, trace) = match v_final {
-                    Some(f) if trunc && !term => (f[j] as f64, 0.0),
-                    _ if term || trunc => (0.0, 0.0),
-                    _ => (v_next[j] as f64, 1.0),
+                let bootstrap_final = final_values.is_some() && trunc && !term;
+                from_final[j] = bootstrap_final;
+                keep_bootstrap[j] = if (term || trunc) && !bootstrap_final {
+                    0.0
+                } else {
+                    1.0
                 };
+                keep_trace[j] = if term || trunc { 0.0 } else { 1.0 };
+                reward[j] = rewards[i] as f64;
+            }
+            let v_t = &values[at..at + len];
+            let v_next = &values[at + row..at + row + len];
+            // Where the bootstrap value comes from: V[t+1], or the true final observation's value.
+            let v_final = final_values.map_or(v_next, |f| &f[at..at + len]);
+            let adv = &mut advantages[at..at + len];
+            let ret = &mut returns[at..at + len];
+            for j in 0..len {
+                let next_value = if from_final[j] { v_final[j] } else { v_next[j] } as f64;
                 let v = v_t[j] as f64;
-                let delta = rewards[i] as f64 + gamma[j] * next_value - v;
-                carry[j] = delta + gamma_lambda[j] * trace * carry[j];
+                let delta = reward[j] + gamma[j] * keep_bootstrap[j] * next_value - v;
+                carry[j] = delta + gamma_lambda[j] * keep_trace[j] * carry[j];
                 adv[j] = carry[j] as f32;
                 ret[j] = (carry[j] + v) as f32;
             }
