@@ -4,6 +4,10 @@
 train NAME *ARGS:
     cargo run --release --bin hra -- train configs/{{NAME}}.json {{ARGS}}
 
+# Train on the wgpu backend (GPU, or lavapipe without one); builds Burn's wgpu stack (slow).
+train-wgpu NAME *ARGS:
+    cargo run --release --features wgpu --bin hra -- train configs/{{NAME}}.json --set backend=wgpu {{ARGS}}
+
 # The test suite CI runs (.ci/run calls the same command).
 test:
     cargo test --workspace
