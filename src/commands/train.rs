@@ -24,7 +24,7 @@ pub struct Args {
     /// Override a field: --set ppo.learning_rate=3e-4 --set advantage.mode=hra-hyp (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
-    /// Run directory (default: runs/<name>-s<seed>-<unix time>).
+    /// Run directory (default: runs/NAME-sSEED-UNIXTIME).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Resolve and check the config, print it, and exit without training.

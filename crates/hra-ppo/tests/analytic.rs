@@ -166,16 +166,15 @@ fn check_constant_critic(period: u32, truncate: bool, bootstrap: bool) {
             c as f64,
             bootstrap && truncate,
         );
-        for t in 0..t_len {
+        for (t, &want_t) in want.iter().enumerate().take(t_len) {
             for e in 0..n {
                 let got = r.head_advantages[(t * n + e) * h + k] as f64;
                 assert!(
-                    (got - want[t]).abs() < 1e-4,
-                    "γ={g} t={t} env={e}: {got} vs {}",
-                    want[t]
+                    (got - want_t).abs() < 1e-4,
+                    "γ={g} t={t} env={e}: {got} vs {want_t}"
                 );
                 let ret = r.returns[(t * n + e) * h + k] as f64;
-                assert!((ret - (want[t] + c as f64)).abs() < 1e-4, "return = A + V");
+                assert!((ret - (want_t + c as f64)).abs() < 1e-4, "return = A + V");
             }
         }
     }
