@@ -45,19 +45,12 @@ fn config(mode: AdvantageMode, gammas: Vec<f64>) -> TrainerConfig {
         advantage: AdvantageConfig {
             mode,
             gammas,
-            hyp: HypConfig {
-                k: 0.1,
-                gammas_are: "head-discounts".into(),
-                riemann: "lower".into(),
-                normalize: false,
-            },
+            hyp: HypConfig::default(),
         },
         net: NetConfig {
             arch: Arch::MinigridCnn,
-            channels: vec![16, 32, 32],
-            hidden: 256,
-            relu_skip: true,
             obs_scale: 1.0,
+            ..NetConfig::default()
         },
         episode_window: 100,
     }

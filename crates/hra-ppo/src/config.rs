@@ -169,6 +169,18 @@ pub struct HypConfig {
     pub normalize: bool,
 }
 
+impl Default for HypConfig {
+    /// The paper's PPO setting under reading B: k = 0.1, lower Riemann sum, raw weights (§4.4).
+    fn default() -> Self {
+        Self {
+            k: 0.1,
+            gammas_are: "head-discounts".into(),
+            riemann: "lower".into(),
+            normalize: false,
+        }
+    }
+}
+
 /// The `advantage` section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

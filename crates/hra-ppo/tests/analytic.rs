@@ -91,19 +91,12 @@ fn config(gammas: Vec<f64>, ppo: PpoConfig) -> TrainerConfig {
         advantage: AdvantageConfig {
             mode: AdvantageMode::HraAvg,
             gammas,
-            hyp: HypConfig {
-                k: 0.1,
-                gammas_are: "head-discounts".into(),
-                riemann: "lower".into(),
-                normalize: false,
-            },
+            hyp: HypConfig::default(),
         },
         net: NetConfig {
             arch: Arch::MinigridCnn,
-            channels: vec![16, 32, 32],
-            hidden: 256,
-            relu_skip: true,
             obs_scale: 1.0,
+            ..NetConfig::default()
         },
         episode_window: 10,
     }
