@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
-use hra_nets::{ActorCritic, NetConfig, obs_to_tensor};
+use hra_nets::{ActorCritic, NetConfig};
 use hra_ppo::{clip, losses};
 
 const B: usize = 256;
@@ -28,7 +28,7 @@ fn step_fn(hw: usize, device: &Device) -> impl FnMut() {
     let ret: Vec<f32> = (0..B * H).map(|i| (i % 5) as f32 * 0.3).collect();
     move || {
         let m = model.take().expect("model");
-        let o = obs_to_tensor(&obs, B, hwc, 1.0 / 255.0, &train);
+        let o = m.obs_tensor(&obs, B, &train);
         let act = Tensor::<2, Int>::from_data(TensorData::new(actions.clone(), [B, 1]), &train);
         let olp = Tensor::<1>::from_data(TensorData::new(old_logp.clone(), [B]), &train);
         let ad = Tensor::<1>::from_data(TensorData::new(adv.clone(), [B]), &train);

@@ -36,10 +36,25 @@ pub(crate) fn conv(
         .with_padding(PaddingConfig2d::Explicit(pad, pad, pad, pad))
         .with_bias(true)
         .init(device);
+    let (w, b) = conv_weights(cin, cout, k, how, rng);
+    // Weight layout [out, in, kh, kw] (same as PyTorch).
+    conv.weight = Param::from_data(TensorData::new(w, [cout, cin, k, k]), device);
+    conv.bias = Some(Param::from_data(TensorData::new(b, [cout]), device));
+    conv
+}
+
+/// Draws a `k×k` conv's weight (PyTorch layout `[cout, cin, k, k]`, row-major) and bias.
+pub(crate) fn conv_weights(
+    cin: usize,
+    cout: usize,
+    k: usize,
+    how: Init,
+    rng: &mut StdRng,
+) -> (Vec<f32>, Vec<f32>) {
     let fan_in = cin * k * k;
     let fan_out = cout * k * k;
     let n = cout * cin * k * k;
-    let (w, b) = match how {
+    match how {
         Init::XavierZeroBias => (
             init::xavier_uniform(rng, n, fan_in, fan_out, 1.0),
             vec![0.0; cout],
@@ -51,11 +66,7 @@ pub(crate) fn conv(
         Init::Orthogonal(_) | Init::RowNormalized => {
             unreachable!("conv layers use Xavier or PyTorch-default init only")
         }
-    };
-    // Weight layout [out, in, kh, kw] (same as PyTorch).
-    conv.weight = Param::from_data(TensorData::new(w, [cout, cin, k, k]), device);
-    conv.bias = Some(Param::from_data(TensorData::new(b, [cout]), device));
-    conv
+    }
 }
 
 /// A Linear `d_in → d_out` with zero or default bias, weights stored `[d_in, d_out]` (G11).

@@ -3,7 +3,7 @@
 //! [`ActorCritic`] = a trunk ([`ImpalaTrunk`] or the rl-starter-files [`MinigridCnn`]), a
 //! [`PolicyHead`] producing categorical logits, and [`ValueHeads`] producing one value per
 //! discount γ_i (HRA: n heads on one shared trunk). Inputs are u8 HWC observations converted once
-//! to f32 CHW times a scale ([`obs_to_tensor`]).
+//! to f32 times a scale, in the trunk's layout ([`ActorCritic::obs_tensor`], [`obs_to_tensor`]).
 //!
 //! All weights are drawn on the host from a seeded RNG ([`init`]), so a model is a pure function of
 //! `(config, shapes, seed)` and identical on every backend. Burn 0.22: no backend type parameter;
@@ -15,6 +15,7 @@ pub mod impala;
 pub mod init;
 mod layers;
 pub mod minigrid_cnn;
+pub mod patch_conv;
 
 use burn::module::Param;
 use burn::nn::Linear;
@@ -93,6 +94,16 @@ pub enum NetError {
     },
 }
 
+/// Memory layout a trunk takes its observation tensor in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputLayout {
+    /// `[B, C, H, W]` (PyTorch's layout; the IMPALA trunk on Burn's `Conv2d`).
+    Nchw,
+    /// `[B, H, W, C]`, channels last, as observations are stored (the rl-starter CNN on
+    /// [`patch_conv`]).
+    Nhwc,
+}
+
 /// Trunk variants.
 // One trunk per model: the variants' size difference costs nothing, and boxing would hide the
 // module from Burn's derive.
@@ -106,8 +117,16 @@ pub enum Trunk {
 }
 
 impl Trunk {
+    /// The layout [`Trunk::forward`] expects.
+    pub fn input_layout(&self) -> InputLayout {
+        match self {
+            Trunk::Impala(_) => InputLayout::Nchw,
+            Trunk::MinigridCnn(_) => InputLayout::Nhwc,
+        }
+    }
+
     /// # Shapes
-    /// `x: [B, C, H, W] -> [B, F]`
+    /// `x: [B, C, H, W] (Nchw) or [B, H, W, C] (Nhwc) -> [B, F]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
         match self {
             Trunk::Impala(t) => t.forward(x),
@@ -166,6 +185,10 @@ pub struct ActorCritic {
     num_actions: usize,
     #[module(skip)]
     num_heads: usize,
+    #[module(skip)]
+    obs_hwc: [usize; 3],
+    #[module(skip)]
+    obs_scale: f32,
 }
 
 impl ActorCritic {
@@ -271,7 +294,27 @@ impl ActorCritic {
             values,
             num_actions,
             num_heads,
+            obs_hwc,
+            obs_scale: cfg.obs_scale,
         })
+    }
+
+    /// The layout [`ActorCritic::forward`] expects its observation tensor in.
+    pub fn input_layout(&self) -> InputLayout {
+        self.trunk.input_layout()
+    }
+
+    /// `batch` u8 HWC observations (concatenated) as the f32 tensor [`ActorCritic::forward`]
+    /// takes: this net's layout, times its `obs_scale` ([`obs_to_tensor`]).
+    pub fn obs_tensor(&self, obs: &[u8], batch: usize, device: &Device) -> Tensor<4> {
+        obs_to_tensor(
+            obs,
+            batch,
+            self.obs_hwc,
+            self.obs_scale,
+            self.input_layout(),
+            device,
+        )
     }
 
     /// Number of actions (logits).
@@ -302,7 +345,8 @@ impl ActorCritic {
     }
 
     /// # Shapes
-    /// `obs: [B, C, H, W] -> (logits [B, A], values [B, H])`
+    /// `obs: [B, C, H, W] or [B, H, W, C] (see [`ActorCritic::input_layout`]) -> (logits [B, A],
+    /// values [B, H])`
     pub fn forward(&self, obs: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
         let h = self.trunk.forward(obs); // [B, F]
         let logits = self.policy.forward(h.clone()); // [B, A]
@@ -311,13 +355,18 @@ impl ActorCritic {
     }
 }
 
-/// Converts `batch` u8 HWC observations (concatenated) into one f32 `[B, C, H, W]` tensor times
-/// `scale`, in a single host pass (§1.1: uint8 HWC → float CHW / 255).
+/// Converts `batch` u8 HWC observations (concatenated) into one f32 tensor times `scale` in
+/// `layout` (`[B, C, H, W]` or `[B, H, W, C]`), in a single host pass (§1.1: uint8 HWC → float
+/// CHW / 255).
+///
+/// # Panics
+/// If `obs.len() != batch · H · W · C`.
 pub fn obs_to_tensor(
     obs: &[u8],
     batch: usize,
     hwc: [usize; 3],
     scale: f32,
+    layout: InputLayout,
     device: &Device,
 ) -> Tensor<4> {
     let [h, w, c] = hwc;
@@ -327,19 +376,27 @@ pub fn obs_to_tensor(
         batch * per,
         "obs_to_tensor: obs.len() must be batch × H × W × C"
     );
-    let mut out = vec![0f32; obs.len()];
-    for b in 0..batch {
-        let src = &obs[b * per..(b + 1) * per];
-        let dst = &mut out[b * per..(b + 1) * per];
-        for y in 0..h {
-            for x in 0..w {
-                for ch in 0..c {
-                    dst[(ch * h + y) * w + x] = src[(y * w + x) * c + ch] as f32 * scale;
+    match layout {
+        InputLayout::Nhwc => {
+            let out: Vec<f32> = obs.iter().map(|&v| v as f32 * scale).collect();
+            Tensor::from_data(TensorData::new(out, [batch, h, w, c]), device)
+        }
+        InputLayout::Nchw => {
+            let mut out = vec![0f32; obs.len()];
+            for b in 0..batch {
+                let src = &obs[b * per..(b + 1) * per];
+                let dst = &mut out[b * per..(b + 1) * per];
+                for y in 0..h {
+                    for x in 0..w {
+                        for ch in 0..c {
+                            dst[(ch * h + y) * w + x] = src[(y * w + x) * c + ch] as f32 * scale;
+                        }
+                    }
                 }
             }
+            Tensor::from_data(TensorData::new(out, [batch, c, h, w]), device)
         }
     }
-    Tensor::from_data(TensorData::new(out, [batch, c, h, w]), device)
 }
 
 #[cfg(test)]

@@ -3,22 +3,25 @@
 //! `conv 2×2 (3→16) → ReLU → max-pool 2×2 → conv 2×2 (16→32) → ReLU → conv 2×2 (32→64) → ReLU →
 //! flatten`. On a 7×7 input the embedding is 64. Its actor and critic heads are
 //! `Linear(64→64) → tanh → Linear(64→out)` (see [`crate::PolicyHead`] / [`crate::ValueHeads`]).
+//!
+//! It runs channels-last (`[B, H, W, C]`, [`crate::InputLayout::Nhwc`]) on
+//! [`PatchConv2d`] / [`max_pool_2x2`]: the same function as PyTorch's NCHW `Conv2d` /
+//! `MaxPool2d` with the same weights (tested against Burn's own conv and pool), at a fraction of
+//! the cost on 7×7 inputs. The flatten follows PyTorch's `(c, y, x)` order.
 
-use burn::nn::conv::Conv2d;
-use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::prelude::*;
 use burn::tensor::activation::relu;
 use rand::rngs::StdRng;
 
 use crate::layers::{self, Init};
+use crate::patch_conv::{PatchConv2d, max_pool_2x2};
 
 /// rl-starter-files' `image_conv`.
 #[derive(Module, Debug)]
 pub struct MinigridCnn {
-    conv0: Conv2d,
-    pool: MaxPool2d,
-    conv1: Conv2d,
-    conv2: Conv2d,
+    conv0: PatchConv2d,
+    conv1: PatchConv2d,
+    conv2: PatchConv2d,
 }
 
 /// Embedding size for an `h × w` input: `((h−1)/2 − 2) · ((w−1)/2 − 2) · 64`, or `None` if the
@@ -29,23 +32,33 @@ pub fn embedding_size(h: usize, w: usize) -> Option<usize> {
     (oh > 0 && ow > 0).then_some(oh * ow * 64)
 }
 
+/// A 2×2 conv with PyTorch's default init, drawn in PyTorch's layout and order (weight, bias).
+fn conv2x2(cin: usize, cout: usize, rng: &mut StdRng, device: &Device) -> PatchConv2d {
+    let (w, b) = layers::conv_weights(cin, cout, 2, Init::TorchDefault, rng);
+    PatchConv2d::from_torch_layout(&w, b, cin, cout, 2, device)
+}
+
 impl MinigridCnn {
     pub(crate) fn new(in_channels: usize, rng: &mut StdRng, device: &Device) -> Self {
         Self {
-            conv0: layers::conv(in_channels, 16, 2, 0, Init::TorchDefault, rng, device),
-            pool: MaxPool2dConfig::new([2, 2]).with_strides([2, 2]).init(),
-            conv1: layers::conv(16, 32, 2, 0, Init::TorchDefault, rng, device),
-            conv2: layers::conv(32, 64, 2, 0, Init::TorchDefault, rng, device),
+            conv0: conv2x2(in_channels, 16, rng, device),
+            conv1: conv2x2(16, 32, rng, device),
+            conv2: conv2x2(32, 64, rng, device),
         }
     }
 
     /// # Shapes
-    /// `x: [B, C, H, W] -> [B, embedding_size(H, W)]`
+    /// `x: [B, H, W, C] (channels last) -> [B, embedding_size(H, W)]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
-        let x = relu(self.conv0.forward(x)); // [B, 16, H−1, W−1]
-        let x = self.pool.forward(x); // [B, 16, (H−1)/2, (W−1)/2]
-        let x = relu(self.conv1.forward(x)); // [B, 32, (H−1)/2−1, ..]
-        let x = relu(self.conv2.forward(x)); // [B, 64, (H−1)/2−2, ..]
-        x.flatten::<2>(1, 3) // [B, 64·h·w]
+        let x = relu(self.conv0.forward(x)); // [B, H−1, W−1, 16]
+        let x = max_pool_2x2(x); // [B, (H−1)/2, (W−1)/2, 16]
+        let x = relu(self.conv1.forward(x)); // [B, (H−1)/2−1, .., 32]
+        let x = relu(self.conv2.forward(x)); // [B, h, w, 64]
+        let [b, h, w, c] = x.dims();
+        if h * w == 1 {
+            x.reshape([b, c]) // [B, 64]: (c, y, x) and (y, x, c) orders coincide
+        } else {
+            x.permute([0, 3, 1, 2]).flatten::<2>(1, 3) // [B, 64·h·w] in PyTorch's (c, y, x) order
+        }
     }
 }

@@ -64,7 +64,7 @@ fn output_shapes_for_every_trunk_and_input() {
     for (cfg, hwc) in cases {
         let net = ActorCritic::new(&cfg, hwc, 7, 5, 1, &d).expect("valid net");
         let obs = vec![3u8; 4 * hwc.iter().product::<usize>()];
-        let (logits, values) = net.forward(obs_to_tensor(&obs, 4, hwc, 0.1, &d));
+        let (logits, values) = net.forward(net.obs_tensor(&obs, 4, &d));
         assert_eq!(logits.dims(), [4, 7], "{:?} {hwc:?}", cfg.arch);
         assert_eq!(values.dims(), [4, 5], "{:?} {hwc:?}", cfg.arch);
     }
@@ -163,7 +163,7 @@ fn logits_of(seed: u64, device: &Device) -> (Vec<f32>, Vec<f32>) {
     let hwc = [7, 7, 3];
     let net = ActorCritic::new(&impala(), hwc, 7, 3, seed, device).expect("valid net");
     let obs: Vec<u8> = (0..2 * 147).map(|i| (i * 7 % 11) as u8).collect();
-    let (l, v) = net.forward(obs_to_tensor(&obs, 2, hwc, 0.1, device));
+    let (l, v) = net.forward(net.obs_tensor(&obs, 2, device));
     (floats(l), floats(v))
 }
 
@@ -185,10 +185,65 @@ fn flex_and_ndarray_agree_on_the_same_seed() {
 }
 
 #[test]
-fn obs_to_tensor_is_chw_times_scale() {
+fn obs_to_tensor_is_chw_or_hwc_times_scale() {
     let d = flex();
     // One 1×2×3 HWC observation: pixel (0,0) = [1,2,3], pixel (0,1) = [4,5,6].
-    let t = obs_to_tensor(&[1, 2, 3, 4, 5, 6], 1, [1, 2, 3], 0.5, &d);
+    let t = obs_to_tensor(
+        &[1, 2, 3, 4, 5, 6],
+        1,
+        [1, 2, 3],
+        0.5,
+        InputLayout::Nchw,
+        &d,
+    );
     assert_eq!(t.dims(), [1, 3, 1, 2]);
     assert_eq!(floats(t), vec![0.5, 2.0, 1.0, 2.5, 1.5, 3.0]);
+    let t = obs_to_tensor(
+        &[1, 2, 3, 4, 5, 6],
+        1,
+        [1, 2, 3],
+        0.5,
+        InputLayout::Nhwc,
+        &d,
+    );
+    assert_eq!(t.dims(), [1, 1, 2, 3]);
+    assert_eq!(floats(t), vec![0.5, 1.0, 1.5, 2.0, 2.5, 3.0]);
+}
+
+/// The rl-starter CNN written with Burn's NCHW `Conv2d` / `MaxPool2d`, drawing the same weights in
+/// the same order: the reference our channels-last trunk must equal.
+fn reference_minigrid_embedding(obs: &[u8], batch: usize, hwc: [usize; 3], seed: u64) -> Vec<f32> {
+    use burn::nn::pool::MaxPool2dConfig;
+    use burn::tensor::activation::relu;
+    let d = flex();
+    let mut rng = StdRng::seed_from_u64(seed);
+    let c0 = layers::conv(hwc[2], 16, 2, 0, Init::TorchDefault, &mut rng, &d);
+    let c1 = layers::conv(16, 32, 2, 0, Init::TorchDefault, &mut rng, &d);
+    let c2 = layers::conv(32, 64, 2, 0, Init::TorchDefault, &mut rng, &d);
+    let pool = MaxPool2dConfig::new([2, 2]).with_strides([2, 2]).init();
+    let x = obs_to_tensor(obs, batch, hwc, 0.1, InputLayout::Nchw, &d);
+    let x = pool.forward(relu(c0.forward(x)));
+    let x = relu(c2.forward(relu(c1.forward(x))));
+    floats(x.flatten::<2>(1, 3))
+}
+
+#[test]
+fn channels_last_minigrid_cnn_equals_the_nchw_reference() {
+    let d = flex();
+    for hwc in [[7, 7, 3], [9, 11, 3]] {
+        let obs: Vec<u8> = (0..3 * hwc.iter().product::<usize>())
+            .map(|i| (i * 7 % 11) as u8)
+            .collect();
+        let mut rng = StdRng::seed_from_u64(4);
+        let trunk = MinigridCnn::new(hwc[2], &mut rng, &d);
+        let ours = floats(trunk.forward(obs_to_tensor(&obs, 3, hwc, 0.1, InputLayout::Nhwc, &d)));
+        let want = reference_minigrid_embedding(&obs, 3, hwc, 4);
+        assert_eq!(ours.len(), want.len(), "{hwc:?}");
+        for (a, b) in ours.iter().zip(&want) {
+            assert!(
+                (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                "{hwc:?}: {a} vs {b}"
+            );
+        }
+    }
 }

@@ -14,7 +14,7 @@ use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use hra_core::{GaeInputs, ResolvedHeads, RewardScaler};
 use hra_envs::{EpisodeStats, StepOut, VecEnv};
-use hra_nets::{ActorCritic, NetConfig, obs_to_tensor};
+use hra_nets::{ActorCritic, NetConfig};
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -136,7 +136,6 @@ pub struct Trainer {
     heads: ResolvedHeads,
     gammas: Vec<f64>,
     weights: Vec<f32>,
-    hwc: [usize; 3],
     obs_len: usize,
     num_actions: usize,
     device: Device,
@@ -161,15 +160,8 @@ pub struct Trainer {
 }
 
 /// Runs the plain-device policy on a batch of u8 observations; returns `(logits [B·A], values [B·H])`.
-fn infer(
-    model: &ActorCritic,
-    obs: &[u8],
-    batch: usize,
-    hwc: [usize; 3],
-    scale: f32,
-    device: &Device,
-) -> (Vec<f32>, Vec<f32>) {
-    let (logits, values) = model.forward(obs_to_tensor(obs, batch, hwc, scale, device));
+fn infer(model: &ActorCritic, obs: &[u8], batch: usize, device: &Device) -> (Vec<f32>, Vec<f32>) {
+    let (logits, values) = model.forward(model.obs_tensor(obs, batch, device));
     (host(logits), host(values))
 }
 
@@ -256,7 +248,6 @@ impl Trainer {
             heads,
             gammas,
             weights,
-            hwc,
             obs_len,
             num_actions: spec.num_actions,
             device,
@@ -320,15 +311,7 @@ impl Trainer {
     /// The plain-device per-head values of a batch of observations, `[B·H]`.
     pub fn values_of(&self, obs: &[u8], batch: usize) -> Vec<f32> {
         let policy = self.model().valid();
-        infer(
-            &policy,
-            obs,
-            batch,
-            self.hwc,
-            self.cfg.net.obs_scale,
-            &self.device,
-        )
-        .1
+        infer(&policy, obs, batch, &self.device).1
     }
 
     /// One PPO iteration: collect N×T steps, compute HRA advantages, run the epochs, log.
@@ -338,7 +321,7 @@ impl Trainer {
     pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
         let (t_len, n) = (self.cfg.ppo.num_steps, self.cfg.ppo.num_envs);
         let h = self.gammas.len();
-        let (hwc, scale, obs_len) = (self.hwc, self.cfg.net.obs_scale, self.obs_len);
+        let obs_len = self.obs_len;
         let (mut env_s, mut inference_s) = (0.0, 0.0);
 
         // 1. collect (§1.4 steps 1–2): act with a plain-device copy (burn.md G12), no autodiff graph.
@@ -350,7 +333,7 @@ impl Trainer {
             let clock = Instant::now();
             let row = t * n;
             self.buf.obs[row * obs_len..(row + n) * obs_len].copy_from_slice(&self.obs);
-            let (logits, values) = infer(&policy, &self.obs, n, hwc, scale, &self.device);
+            let (logits, values) = infer(&policy, &self.obs, n, &self.device);
             self.buf.values[row * h..(row + n) * h].copy_from_slice(&values);
             sample(
                 &logits,
@@ -395,19 +378,12 @@ impl Trainer {
         }
         let clock = Instant::now();
         // Bootstrap V(obs[T]) with the same (pre-update) parameters (§5.2).
-        let (_, last) = infer(&policy, &self.obs, n, hwc, scale, &self.device);
+        let (_, last) = infer(&policy, &self.obs, n, &self.device);
         self.buf.values[t_len * n * h..].copy_from_slice(&last);
         // V_i(true final obs) for every head, for time-limit bootstrapping (§5.3).
         self.buf.final_values.fill(0.0);
         if !pending_final.is_empty() {
-            let (_, fv) = infer(
-                &policy,
-                &final_obs,
-                pending_final.len(),
-                hwc,
-                scale,
-                &self.device,
-            );
+            let (_, fv) = infer(&policy, &final_obs, pending_final.len(), &self.device);
             for (k, &(t, i)) in pending_final.iter().enumerate() {
                 let at = (t * n + i) * h;
                 self.buf.final_values[at..at + h].copy_from_slice(&fv[k * h..(k + 1) * h]);
@@ -490,7 +466,7 @@ impl Trainer {
                     mb_ret[k * h..(k + 1) * h]
                         .copy_from_slice(&self.buf.returns[i * h..(i + 1) * h]);
                 }
-                let obs = obs_to_tensor(&mb_obs, mb, hwc, scale, &dev); // [mb, C, H, W]
+
                 let actions =
                     Tensor::<2, Int>::from_data(TensorData::new(mb_act.clone(), [mb, 1]), &dev); // [mb, 1]
                 let old_logp = Tensor::<1>::from_data(TensorData::new(mb_logp.clone(), [mb]), &dev); // [mb]
@@ -499,6 +475,7 @@ impl Trainer {
                 let ret = Tensor::<2>::from_data(TensorData::new(mb_ret.clone(), [mb, h]), &dev); // [mb, H]
 
                 let model = self.model.take().expect("model present between steps");
+                let obs = model.obs_tensor(&mb_obs, mb, &dev); // [mb, C, H, W] or [mb, H, W, C]
                 let (logits, values) = model.forward(obs); // [mb, A], [mb, H]
                 let new_logp = losses::log_prob(logits.clone(), actions); // [mb]
                 let entropy = losses::entropy(logits); // [1]
