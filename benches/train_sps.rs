@@ -6,6 +6,10 @@
 //! `cargo bench --bench train_sps`; env vars: `HRA_BENCH_UPDATES` (default 10),
 //! `HRA_BENCH_BACKENDS` (default `flex`; e.g. `flex,ndarray`), `HRA_BENCH_THREADS` (default 1).
 
+/// The binary's allocator, so that the benchmark measures what `hra train` runs.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::time::Instant;
 
 use burn::prelude::*;

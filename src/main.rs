@@ -14,6 +14,10 @@ use clap::{Parser, Subcommand};
 
 pub use input_error::InputError;
 
+/// Burn allocates a fresh buffer per op; mimalloc keeps them in user space (see Cargo.toml).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "hra",

@@ -99,9 +99,16 @@ pub enum NetError {
 pub enum InputLayout {
     /// `[B, C, H, W]` (PyTorch's layout; the IMPALA trunk on Burn's `Conv2d`).
     Nchw,
-    /// `[B, H, W, C]`, channels last, as observations are stored (the rl-starter CNN on
-    /// [`patch_conv`]).
+    /// `[B, H, W, C]`, channels last, as observations are stored.
     Nhwc,
+    /// Channels last and already unfolded for a `k×k` valid convolution (im2col):
+    /// `[B, H−k+1, W−k+1, k·k·C]`, each position holding its window in `(ky, kx, c)` order
+    /// ([`patch_conv::im2col_hwc`]). The rl-starter CNN's first conv then is one matmul, and
+    /// the unfolding happens for free in the u8 → f32 conversion.
+    Patches {
+        /// Kernel side `k`.
+        kernel: usize,
+    },
 }
 
 /// Trunk variants.
@@ -121,7 +128,7 @@ impl Trunk {
     pub fn input_layout(&self) -> InputLayout {
         match self {
             Trunk::Impala(_) => InputLayout::Nchw,
-            Trunk::MinigridCnn(_) => InputLayout::Nhwc,
+            Trunk::MinigridCnn(_) => InputLayout::Patches { kernel: 2 },
         }
     }
 
@@ -345,8 +352,7 @@ impl ActorCritic {
     }
 
     /// # Shapes
-    /// `obs: [B, C, H, W] or [B, H, W, C] (see [`ActorCritic::input_layout`]) -> (logits [B, A],
-    /// values [B, H])`
+    /// `obs` in [`ActorCritic::input_layout`] (e.g. `[B, C, H, W]`) `-> (logits [B, A], values [B, H])`
     pub fn forward(&self, obs: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
         let h = self.trunk.forward(obs); // [B, F]
         let logits = self.policy.forward(h.clone()); // [B, A]
@@ -356,8 +362,8 @@ impl ActorCritic {
 }
 
 /// Converts `batch` u8 HWC observations (concatenated) into one f32 tensor times `scale` in
-/// `layout` (`[B, C, H, W]` or `[B, H, W, C]`), in a single host pass (§1.1: uint8 HWC → float
-/// CHW / 255).
+/// `layout` (`[B, C, H, W]`, `[B, H, W, C]` or unfolded patches), in a single host pass (§1.1:
+/// uint8 HWC → float CHW / 255).
 ///
 /// # Panics
 /// If `obs.len() != batch · H · W · C`.
@@ -377,6 +383,14 @@ pub fn obs_to_tensor(
         "obs_to_tensor: obs.len() must be batch × H × W × C"
     );
     match layout {
+        InputLayout::Patches { kernel } => {
+            let [ph, pw] = [h + 1 - kernel, w + 1 - kernel];
+            let out = patch_conv::im2col_hwc(obs, batch, hwc, kernel, scale);
+            Tensor::from_data(
+                TensorData::new(out, [batch, ph, pw, kernel * kernel * c]),
+                device,
+            )
+        }
         InputLayout::Nhwc => {
             let out: Vec<f32> = obs.iter().map(|&v| v as f32 * scale).collect();
             Tensor::from_data(TensorData::new(out, [batch, h, w, c]), device)

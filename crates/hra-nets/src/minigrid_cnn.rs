@@ -4,10 +4,12 @@
 //! flatten`. On a 7×7 input the embedding is 64. Its actor and critic heads are
 //! `Linear(64→64) → tanh → Linear(64→out)` (see [`crate::PolicyHead`] / [`crate::ValueHeads`]).
 //!
-//! It runs channels-last (`[B, H, W, C]`, [`crate::InputLayout::Nhwc`]) on
-//! [`PatchConv2d`] / [`max_pool_2x2`]: the same function as PyTorch's NCHW `Conv2d` /
-//! `MaxPool2d` with the same weights (tested against Burn's own conv and pool), at a fraction of
-//! the cost on 7×7 inputs. The flatten follows PyTorch's `(c, y, x)` order.
+//! It runs channels-last on [`PatchConv2d`] / [`max_pool_2x2`]: the same function as PyTorch's
+//! NCHW `Conv2d` / `MaxPool2d` with the same weights (tested against a Burn `Conv2d` reference),
+//! at a fraction of the cost on 7×7 inputs. Its input is the observation already unfolded for the
+//! first 2×2 conv ([`crate::InputLayout::Patches`]), so that conv is one matmul; its bias and ReLU
+//! are applied after the max-pool, on a 4× smaller tensor (they commute with max exactly). The
+//! flatten follows PyTorch's `(c, y, x)` order.
 
 use burn::prelude::*;
 use burn::tensor::activation::relu;
@@ -48,10 +50,12 @@ impl MinigridCnn {
     }
 
     /// # Shapes
-    /// `x: [B, H, W, C] (channels last) -> [B, embedding_size(H, W)]`
-    pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
-        let x = relu(self.conv0.forward(x)); // [B, H−1, W−1, 16]
-        let x = max_pool_2x2(x); // [B, (H−1)/2, (W−1)/2, 16]
+    /// `patches: [B, H−1, W−1, 4·C] (2×2 im2col of the image, see [`crate::InputLayout::Patches`])
+    /// -> [B, embedding_size(H, W)]`
+    pub fn forward(&self, patches: Tensor<4>) -> Tensor<2> {
+        let x = self.conv0.forward_patches_no_bias(patches); // [B, H−1, W−1, 16]
+        // relu(pool(conv + b)) = relu(pool(conv) + b): pool first, then bias and ReLU.
+        let x = relu(self.conv0.add_bias(max_pool_2x2(x))); // [B, (H−1)/2, (W−1)/2, 16]
         let x = relu(self.conv1.forward(x)); // [B, (H−1)/2−1, .., 32]
         let x = relu(self.conv2.forward(x)); // [B, h, w, 64]
         let [b, h, w, c] = x.dims();

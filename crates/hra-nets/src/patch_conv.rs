@@ -67,6 +67,37 @@ impl PatchConv2d {
     /// # Shapes
     /// `x: [B, H, W, C_in] -> [B, H − k + 1, W − k + 1, C_out]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
+        self.add_bias(self.forward_no_bias(x))
+    }
+
+    /// The convolution of already unfolded input ([`im2col_hwc`]), without the bias.
+    ///
+    /// # Shapes
+    /// `patches: [B, H', W', k·k·C_in] -> [B, H', W', C_out]`
+    pub fn forward_patches_no_bias(&self, patches: Tensor<4>) -> Tensor<4> {
+        let [b, oh, ow, kkc] = patches.dims();
+        let c_out = self.weight.dims()[1];
+        patches
+            .reshape([b * oh * ow, kkc])
+            .matmul(self.weight.val())
+            .reshape([b, oh, ow, c_out])
+    }
+
+    /// `y + bias` over the channel (last) axis.
+    ///
+    /// # Shapes
+    /// `y: [B, H, W, C_out] -> [B, H, W, C_out]`
+    pub fn add_bias(&self, y: Tensor<4>) -> Tensor<4> {
+        y + self.bias.val().unsqueeze::<4>()
+    }
+
+    /// The convolution without the bias (`forward = add_bias ∘ forward_no_bias`). Bias and ReLU
+    /// commute with max-pooling exactly (a per-channel constant and a monotone map), so a caller
+    /// can pool first and add the bias on the 4× smaller tensor.
+    ///
+    /// # Shapes
+    /// `x: [B, H, W, C_in] -> [B, H − k + 1, W − k + 1, C_out]`
+    pub fn forward_no_bias(&self, x: Tensor<4>) -> Tensor<4> {
         let [b, h, w, c] = x.dims();
         let k = self.kernel;
         let (oh, ow) = (h + 1 - k, w + 1 - k);
@@ -84,9 +115,37 @@ impl PatchConv2d {
                 .collect();
             Tensor::cat(shifted, 3).reshape([b * oh * ow, kkc]) // [B·H'·W', k·k·C]
         };
-        let y = patches.matmul(self.weight.val()) + self.bias.val().unsqueeze::<2>(); // [B·H'·W', O]
+        let y = patches.matmul(self.weight.val()); // [B·H'·W', O]
         y.reshape([b, oh, ow, c_out])
     }
+}
+
+/// im2col of `batch` u8 HWC images for a valid stride-1 `k×k` convolution, times `scale`:
+/// `out[b, y, x, (ky·k + kx)·C + c] = scale · img[b, y + ky, x + kx, c]`, shape
+/// `[B, H−k+1, W−k+1, k·k·C]` (row-major).
+///
+/// # Panics
+/// If `obs.len() != batch·H·W·C` or `k` exceeds the image.
+pub fn im2col_hwc(obs: &[u8], batch: usize, hwc: [usize; 3], k: usize, scale: f32) -> Vec<f32> {
+    let [h, w, c] = hwc;
+    assert_eq!(obs.len(), batch * h * w * c, "im2col_hwc: obs length");
+    assert!(
+        k >= 1 && k <= h && k <= w,
+        "im2col_hwc: kernel {k} exceeds {h}x{w}"
+    );
+    let (oh, ow) = (h + 1 - k, w + 1 - k);
+    let mut out = Vec::with_capacity(batch * oh * ow * k * k * c);
+    for img in obs.chunks_exact(h * w * c) {
+        for y in 0..oh {
+            for x in 0..ow {
+                for ky in 0..k {
+                    let row = &img[((y + ky) * w + x) * c..((y + ky) * w + x + k) * c];
+                    out.extend(row.iter().map(|&v| v as f32 * scale));
+                }
+            }
+        }
+    }
+    out
 }
 
 /// 2×2 max-pool with stride 2 on NHWC tensors, floor mode (PyTorch `MaxPool2d(2)`: a trailing odd
@@ -211,6 +270,26 @@ mod tests {
         check_against_burn_conv(2, [3, 3], 16, 32, 2); // conv 2
         check_against_burn_conv(2, [2, 2], 32, 64, 2); // conv 3: kernel covers the input
         check_against_burn_conv(2, [5, 6], 4, 3, 3); // odd sizes, k = 3
+    }
+
+    #[test]
+    fn im2col_then_matmul_equals_the_sliced_conv() {
+        let dev = Device::flex();
+        let (b, hwc, k) = (2, [5, 4, 3], 2);
+        let obs: Vec<u8> = (0..b * 60).map(|i| (i * 13 % 17) as u8).collect();
+        let wt = random(8 * 3 * k * k, 5);
+        let conv = PatchConv2d::from_torch_layout(&wt, random(8, 6), 3, 8, k, &dev);
+        let x = Tensor::<4>::from_data(
+            TensorData::new(obs.iter().map(|&v| v as f32 * 0.5).collect(), [b, 5, 4, 3]),
+            &dev,
+        );
+        let patches = Tensor::<4>::from_data(
+            TensorData::new(im2col_hwc(&obs, b, hwc, k, 0.5), [b, 4, 3, 12]),
+            &dev,
+        );
+        let want = floats(conv.forward(x));
+        let ours = floats(conv.add_bias(conv.forward_patches_no_bias(patches)));
+        assert_close(&ours, &want, "im2col conv");
     }
 
     #[test]
