@@ -101,11 +101,12 @@ pub enum InputLayout {
     Nchw,
     /// `[B, H, W, C]`, channels last, as observations are stored.
     Nhwc,
-    /// Channels last and already unfolded for a `k×k` valid convolution (im2col):
-    /// `[B, H−k+1, W−k+1, k·k·C]`, each position holding its window in `(ky, kx, c)` order
-    /// ([`patch_conv::im2col_hwc`]). The rl-starter CNN's first conv then is one matmul, and
-    /// the unfolding happens for free in the u8 → f32 conversion.
-    Patches {
+    /// Channels last, unfolded (im2col) for a valid stride-1 `k×k` conv that is followed by a
+    /// 2×2 max-pool, and grouped by pool-window offset: `[4·B, PH, PW, k·k·C]`
+    /// ([`patch_conv::im2col_pool_windows`]). The rl-starter CNN's first conv + pool then are
+    /// four matmuls and three elementwise maxima, and the unfolding happens in the u8 → f32
+    /// conversion the observation needs anyway.
+    PoolWindowPatches {
         /// Kernel side `k`.
         kernel: usize,
     },
@@ -128,7 +129,7 @@ impl Trunk {
     pub fn input_layout(&self) -> InputLayout {
         match self {
             Trunk::Impala(_) => InputLayout::Nchw,
-            Trunk::MinigridCnn(_) => InputLayout::Patches { kernel: 2 },
+            Trunk::MinigridCnn(_) => InputLayout::PoolWindowPatches { kernel: 2 },
         }
     }
 
@@ -383,11 +384,11 @@ pub fn obs_to_tensor(
         "obs_to_tensor: obs.len() must be batch × H × W × C"
     );
     match layout {
-        InputLayout::Patches { kernel } => {
-            let [ph, pw] = [h + 1 - kernel, w + 1 - kernel];
-            let out = patch_conv::im2col_hwc(obs, batch, hwc, kernel, scale);
+        InputLayout::PoolWindowPatches { kernel } => {
+            let [ph, pw] = [(h + 1 - kernel) / 2, (w + 1 - kernel) / 2];
+            let out = patch_conv::im2col_pool_windows(obs, batch, hwc, kernel, scale);
             Tensor::from_data(
-                TensorData::new(out, [batch, ph, pw, kernel * kernel * c]),
+                TensorData::new(out, [4 * batch, ph, pw, kernel * kernel * c]),
                 device,
             )
         }

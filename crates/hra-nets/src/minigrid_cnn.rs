@@ -4,19 +4,21 @@
 //! flatten`. On a 7×7 input the embedding is 64. Its actor and critic heads are
 //! `Linear(64→64) → tanh → Linear(64→out)` (see [`crate::PolicyHead`] / [`crate::ValueHeads`]).
 //!
-//! It runs channels-last on [`PatchConv2d`] / [`max_pool_2x2`]: the same function as PyTorch's
+//! It runs channels-last on [`crate::patch_conv`]: the same function as PyTorch's
 //! NCHW `Conv2d` / `MaxPool2d` with the same weights (tested against a Burn `Conv2d` reference),
 //! at a fraction of the cost on 7×7 inputs. Its input is the observation already unfolded for the
-//! first 2×2 conv ([`crate::InputLayout::Patches`]), so that conv is one matmul; its bias and ReLU
-//! are applied after the max-pool, on a 4× smaller tensor (they commute with max exactly). The
-//! flatten follows PyTorch's `(c, y, x)` order.
+//! first 2×2 conv and grouped by max-pool window ([`crate::InputLayout::PoolWindowPatches`]), so
+//! conv 1 + pool are four matmuls and three elementwise maxima
+//! ([`PatchConv2d::forward_pooled`]); its bias and ReLU are applied after the pool, on a 4×
+//! smaller tensor (they commute with max exactly). The flatten follows PyTorch's `(c, y, x)`
+//! order.
 
 use burn::prelude::*;
 use burn::tensor::activation::relu;
 use rand::rngs::StdRng;
 
 use crate::layers::{self, Init};
-use crate::patch_conv::{PatchConv2d, max_pool_2x2};
+use crate::patch_conv::PatchConv2d;
 
 /// rl-starter-files' `image_conv`.
 #[derive(Module, Debug)]
@@ -50,12 +52,11 @@ impl MinigridCnn {
     }
 
     /// # Shapes
-    /// `patches: [B, H−1, W−1, 4·C] (2×2 im2col of the image, see [`crate::InputLayout::Patches`])
-    /// -> [B, embedding_size(H, W)]`
-    pub fn forward(&self, patches: Tensor<4>) -> Tensor<2> {
-        let x = self.conv0.forward_patches_no_bias(patches); // [B, H−1, W−1, 16]
-        // relu(pool(conv + b)) = relu(pool(conv) + b): pool first, then bias and ReLU.
-        let x = relu(self.conv0.add_bias(max_pool_2x2(x))); // [B, (H−1)/2, (W−1)/2, 16]
+    /// `windows: [4·B, (H−1)/2, (W−1)/2, 4·C]` (see [`crate::InputLayout::PoolWindowPatches`])
+    /// `-> [B, embedding_size(H, W)]`
+    pub fn forward(&self, windows: Tensor<4>) -> Tensor<2> {
+        // relu(pool(conv + b)) = relu(pool(conv) + b): conv, pool, then bias and ReLU.
+        let x = relu(self.conv0.forward_pooled(windows)); // [B, (H−1)/2, (W−1)/2, 16]
         let x = relu(self.conv1.forward(x)); // [B, (H−1)/2−1, .., 32]
         let x = relu(self.conv2.forward(x)); // [B, h, w, 64]
         let [b, h, w, c] = x.dims();

@@ -64,40 +64,38 @@ impl PatchConv2d {
         }
     }
 
+    /// The convolution followed by a 2×2 max-pool (stride 2, floor mode) and the bias, on input
+    /// already unfolded and grouped by pool-window offset ([`im2col_pool_windows`]): one matmul
+    /// per window offset `(dy, dx)`, then three elementwise `max_pair`s. No slicing of tracked
+    /// tensors, so the backward pass has no scatter or zero-filled slice gradients.
+    ///
+    /// `pool(conv(x) + b) = pool(conv(x)) + b` exactly (a per-channel constant commutes with max),
+    /// so this equals `max_pool_2x2(self.forward(x))`. Ties go to the first element of the
+    /// window in row-major order, like PyTorch.
+    ///
+    /// # Shapes
+    /// `windows: [4·B, PH, PW, k·k·C_in]` (blocks of `B` rows for offsets (0,0), (0,1), (1,0),
+    /// (1,1)) `-> [B, PH, PW, C_out]`
+    pub fn forward_pooled(&self, windows: Tensor<4>) -> Tensor<4> {
+        let [four_b, ph, pw, kkc] = windows.dims();
+        let b = four_b / 4;
+        let c_out = self.weight.dims()[1];
+        let offset = |j: usize| {
+            windows
+                .clone()
+                .slice([j * b..(j + 1) * b, 0..ph, 0..pw, 0..kkc])
+                .reshape([b * ph * pw, kkc])
+                .matmul(self.weight.val()) // [B·PH·PW, O]
+        };
+        let top = offset(0).max_pair(offset(1)); // row dy = 0: max over dx
+        let bottom = offset(2).max_pair(offset(3)); // row dy = 1
+        let pooled = top.max_pair(bottom) + self.bias.val().unsqueeze::<2>(); // [B·PH·PW, O]
+        pooled.reshape([b, ph, pw, c_out])
+    }
+
     /// # Shapes
     /// `x: [B, H, W, C_in] -> [B, H − k + 1, W − k + 1, C_out]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        self.add_bias(self.forward_no_bias(x))
-    }
-
-    /// The convolution of already unfolded input ([`im2col_hwc`]), without the bias.
-    ///
-    /// # Shapes
-    /// `patches: [B, H', W', k·k·C_in] -> [B, H', W', C_out]`
-    pub fn forward_patches_no_bias(&self, patches: Tensor<4>) -> Tensor<4> {
-        let [b, oh, ow, kkc] = patches.dims();
-        let c_out = self.weight.dims()[1];
-        patches
-            .reshape([b * oh * ow, kkc])
-            .matmul(self.weight.val())
-            .reshape([b, oh, ow, c_out])
-    }
-
-    /// `y + bias` over the channel (last) axis.
-    ///
-    /// # Shapes
-    /// `y: [B, H, W, C_out] -> [B, H, W, C_out]`
-    pub fn add_bias(&self, y: Tensor<4>) -> Tensor<4> {
-        y + self.bias.val().unsqueeze::<4>()
-    }
-
-    /// The convolution without the bias (`forward = add_bias ∘ forward_no_bias`). Bias and ReLU
-    /// commute with max-pooling exactly (a per-channel constant and a monotone map), so a caller
-    /// can pool first and add the bias on the 4× smaller tensor.
-    ///
-    /// # Shapes
-    /// `x: [B, H, W, C_in] -> [B, H − k + 1, W − k + 1, C_out]`
-    pub fn forward_no_bias(&self, x: Tensor<4>) -> Tensor<4> {
         let [b, h, w, c] = x.dims();
         let k = self.kernel;
         let (oh, ow) = (h + 1 - k, w + 1 - k);
@@ -115,37 +113,9 @@ impl PatchConv2d {
                 .collect();
             Tensor::cat(shifted, 3).reshape([b * oh * ow, kkc]) // [B·H'·W', k·k·C]
         };
-        let y = patches.matmul(self.weight.val()); // [B·H'·W', O]
+        let y = patches.matmul(self.weight.val()) + self.bias.val().unsqueeze::<2>(); // [B·H'·W', O]
         y.reshape([b, oh, ow, c_out])
     }
-}
-
-/// im2col of `batch` u8 HWC images for a valid stride-1 `k×k` convolution, times `scale`:
-/// `out[b, y, x, (ky·k + kx)·C + c] = scale · img[b, y + ky, x + kx, c]`, shape
-/// `[B, H−k+1, W−k+1, k·k·C]` (row-major).
-///
-/// # Panics
-/// If `obs.len() != batch·H·W·C` or `k` exceeds the image.
-pub fn im2col_hwc(obs: &[u8], batch: usize, hwc: [usize; 3], k: usize, scale: f32) -> Vec<f32> {
-    let [h, w, c] = hwc;
-    assert_eq!(obs.len(), batch * h * w * c, "im2col_hwc: obs length");
-    assert!(
-        k >= 1 && k <= h && k <= w,
-        "im2col_hwc: kernel {k} exceeds {h}x{w}"
-    );
-    let (oh, ow) = (h + 1 - k, w + 1 - k);
-    let mut out = Vec::with_capacity(batch * oh * ow * k * k * c);
-    for img in obs.chunks_exact(h * w * c) {
-        for y in 0..oh {
-            for x in 0..ow {
-                for ky in 0..k {
-                    let row = &img[((y + ky) * w + x) * c..((y + ky) * w + x + k) * c];
-                    out.extend(row.iter().map(|&v| v as f32 * scale));
-                }
-            }
-        }
-    }
-    out
 }
 
 /// 2×2 max-pool with stride 2 on NHWC tensors, floor mode (PyTorch `MaxPool2d(2)`: a trailing odd
@@ -154,8 +124,9 @@ pub fn im2col_hwc(obs: &[u8], batch: usize, hwc: [usize; 3], k: usize, scale: f3
 /// `y[b, i, j, c] = max(x[b, 2i, 2j, c], x[b, 2i, 2j+1, c], x[b, 2i+1, 2j, c], x[b, 2i+1, 2j+1, c])`
 ///
 /// Written as two elementwise `max_pair`s of strided slices (columns, then rows), not `max_dim`:
-/// flex's arg-max reduction and the scatter in its backward cost more than the whole conv stack on
-/// these sizes. Ties go to the first element in row-major window order, like PyTorch's gradient.
+/// flex's arg-max reduction and the scatter in its backward cost more than a whole small conv.
+/// Ties go to the first element in row-major window order, like PyTorch's gradient. (The
+/// rl-starter CNN fuses its pool into [`PatchConv2d::forward_pooled`] instead.)
 ///
 /// # Shapes
 /// `x: [B, H, W, C] -> [B, ⌊H/2⌋, ⌊W/2⌋, C]`
@@ -175,6 +146,49 @@ pub fn max_pool_2x2(x: Tensor<4>) -> Tensor<4> {
     let top = cols.clone().slice([0..r, 0..1, 0..ow, 0..1, 0..c]);
     let bottom = cols.slice([0..r, 1..2, 0..ow, 0..1, 0..c]);
     top.max_pair(bottom).reshape([b, oh, ow, c])
+}
+
+/// im2col of `batch` u8 HWC images for a valid stride-1 `k×k` convolution followed by a 2×2
+/// max-pool (floor mode), times `scale`, grouped by pool-window offset `j = 2·dy + dx`:
+/// `out[j·B + b, i, l, (ky·k + kx)·C + c] = scale · img[b, 2i + dy + ky, 2l + dx + kx, c]`, shape
+/// `[4·B, PH, PW, k·k·C]` with `PH = ⌊(H−k+1)/2⌋`, `PW = ⌊(W−k+1)/2⌋` (row-major). The input of
+/// [`PatchConv2d::forward_pooled`].
+///
+/// # Panics
+/// If `obs.len() != batch·H·W·C` or the image is smaller than `(k+1)×(k+1)`.
+pub fn im2col_pool_windows(
+    obs: &[u8],
+    batch: usize,
+    hwc: [usize; 3],
+    k: usize,
+    scale: f32,
+) -> Vec<f32> {
+    let [h, w, c] = hwc;
+    assert_eq!(
+        obs.len(),
+        batch * h * w * c,
+        "im2col_pool_windows: obs length"
+    );
+    assert!(
+        k >= 1 && k < h && k < w,
+        "im2col_pool_windows: kernel {k} too big for {h}x{w}"
+    );
+    let (ph, pw) = ((h + 1 - k) / 2, (w + 1 - k) / 2);
+    let mut out = Vec::with_capacity(4 * batch * ph * pw * k * k * c);
+    for (dy, dx) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+        for img in obs.chunks_exact(h * w * c) {
+            for i in 0..ph {
+                for l in 0..pw {
+                    let (y, x) = (2 * i + dy, 2 * l + dx);
+                    for ky in 0..k {
+                        let row = &img[((y + ky) * w + x) * c..((y + ky) * w + x + k) * c];
+                        out.extend(row.iter().map(|&v| v as f32 * scale));
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -273,23 +287,48 @@ mod tests {
     }
 
     #[test]
-    fn im2col_then_matmul_equals_the_sliced_conv() {
-        let dev = Device::flex();
-        let (b, hwc, k) = (2, [5, 4, 3], 2);
-        let obs: Vec<u8> = (0..b * 60).map(|i| (i * 13 % 17) as u8).collect();
-        let wt = random(8 * 3 * k * k, 5);
-        let conv = PatchConv2d::from_torch_layout(&wt, random(8, 6), 3, 8, k, &dev);
-        let x = Tensor::<4>::from_data(
-            TensorData::new(obs.iter().map(|&v| v as f32 * 0.5).collect(), [b, 5, 4, 3]),
-            &dev,
-        );
-        let patches = Tensor::<4>::from_data(
-            TensorData::new(im2col_hwc(&obs, b, hwc, k, 0.5), [b, 4, 3, 12]),
-            &dev,
-        );
-        let want = floats(conv.forward(x));
-        let ours = floats(conv.add_bias(conv.forward_patches_no_bias(patches)));
-        assert_close(&ours, &want, "im2col conv");
+    fn pooled_window_conv_equals_conv_then_pool_forward_and_backward() {
+        let dev = Device::flex().autodiff();
+        // 7×7 (the MiniGrid view) and an odd conv output (6×5 → floor drops a column).
+        for (b, hwc) in [(3, [7, 7, 3]), (2, [7, 6, 2])] {
+            let [h, w, c] = hwc;
+            let obs: Vec<u8> = (0..b * h * w * c).map(|i| (i * 13 % 17) as u8).collect();
+            let wt = random(8 * c * 4, 5);
+            let ours = PatchConv2d::from_torch_layout(&wt, random(8, 6), c, 8, 2, &dev);
+            let reference = PatchConv2d::from_torch_layout(&wt, random(8, 6), c, 8, 2, &dev);
+            let x = Tensor::<4>::from_data(
+                TensorData::new(obs.iter().map(|&v| v as f32 * 0.5).collect(), [b, h, w, c]),
+                &dev,
+            );
+            let (ph, pw) = (h.saturating_sub(1) / 2, w.saturating_sub(1) / 2);
+            let windows = Tensor::<4>::from_data(
+                TensorData::new(
+                    im2col_pool_windows(&obs, b, hwc, 2, 0.5),
+                    [4 * b, ph, pw, 4 * c],
+                ),
+                &dev,
+            );
+            let want = max_pool_2x2(reference.forward(x));
+            let got = ours.forward_pooled(windows);
+            assert_eq!(got.dims(), want.dims());
+            assert_close(&floats(got.clone()), &floats(want.clone()), "forward");
+            let g = Tensor::<4>::from_data(
+                TensorData::new(random(want.dims().iter().product(), 8), want.dims()),
+                &dev,
+            );
+            let gw = (want * g.clone()).sum().backward();
+            let go = (got * g).sum().backward();
+            let grad = |conv: &PatchConv2d, grads| {
+                (
+                    floats(conv.weight.val().grad(grads).expect("dw")),
+                    floats(conv.bias.val().grad(grads).expect("db")),
+                )
+            };
+            let (dw_o, db_o) = grad(&ours, &go);
+            let (dw_r, db_r) = grad(&reference, &gw);
+            assert_close(&dw_o, &dw_r, "weight grad");
+            assert_close(&db_o, &db_r, "bias grad");
+        }
     }
 
     #[test]

@@ -236,7 +236,14 @@ fn channels_last_minigrid_cnn_equals_the_nchw_reference() {
             .collect();
         let mut rng = StdRng::seed_from_u64(4);
         let trunk = MinigridCnn::new(hwc[2], &mut rng, &d);
-        let patches = obs_to_tensor(&obs, 3, hwc, 0.1, InputLayout::Patches { kernel: 2 }, &d);
+        let patches = obs_to_tensor(
+            &obs,
+            3,
+            hwc,
+            0.1,
+            InputLayout::PoolWindowPatches { kernel: 2 },
+            &d,
+        );
         let ours = floats(trunk.forward(patches));
         let want = reference_minigrid_embedding(&obs, 3, hwc, 4);
         assert_eq!(ours.len(), want.len(), "{hwc:?}");
