@@ -8,8 +8,13 @@ train NAME *ARGS:
 train-wgpu NAME *ARGS:
     cargo run --release --features wgpu --bin hra -- train configs/{{NAME}}.json --set backend=wgpu {{ARGS}}
 
-# The test suite CI runs (.ci/run calls the same command).
+# The test suite CI runs (.ci/run calls the same command). The wgpu smoke test needs a Vulkan
+# device: a GPU driver, or `apt-get install -y mesa-vulkan-drivers` (lavapipe) on a CPU machine.
 test:
+    cargo test --workspace --features wgpu
+
+# The tests without the wgpu backend (a much faster first build).
+test-cpu:
     cargo test --workspace
 
 # Slow learning tests as well (minutes to hours on 2 cores).

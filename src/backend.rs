@@ -49,9 +49,59 @@ pub fn device(name: &str) -> Result<Device, String> {
         // burn-ndarray is deprecated upstream (burn.md G8); users asked for it.
         "ndarray" => Ok(Device::ndarray()),
         #[cfg(feature = "wgpu")]
-        "wgpu" => Ok(Device::wgpu(DeviceKind::DefaultDevice)),
+        "wgpu" => probe(Device::wgpu(DeviceKind::DefaultDevice)),
         other => Err(format!(
             "backend: `{other}` is not compiled into this binary"
         )),
+    }
+}
+
+/// Runs one tiny op on `device` so that a missing adapter is a clear error before training, not a
+/// panic deep inside the first forward pass (burn.md §8: "No adapter found", #792).
+#[cfg(feature = "wgpu")]
+fn probe(device: Device) -> Result<Device, String> {
+    use std::sync::{Arc, Mutex};
+    // CubeCL initialises the adapter on a worker thread; its panic carries the real reason, the
+    // caller only sees a closed channel. Collect every panic message while probing.
+    let messages = Arc::new(Mutex::new(Vec::<String>::new()));
+    let hook = std::panic::take_hook();
+    let sink = Arc::clone(&messages);
+    std::panic::set_hook(Box::new(move |info| {
+        let text = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("unknown panic");
+        if let Ok(mut m) = sink.lock() {
+            m.push(text.to_string());
+        }
+    }));
+    let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let t = Tensor::<1>::from_data(TensorData::new(vec![1f32, 2.0], [2]), &device);
+        t.sum().into_data().iter::<f32>().next()
+    }));
+    std::panic::set_hook(hook);
+    match outcome {
+        Ok(Some(sum)) if sum == 3.0 => Ok(device),
+        Ok(other) => Err(format!(
+            "backend: wgpu computed 1 + 2 = {other:?} on its default adapter; use backend=flex"
+        )),
+        Err(_) => {
+            let seen = messages.lock().map(|m| m.join(" / ")).unwrap_or_default();
+            // One line: Burn's and CubeCL's panics span several.
+            let why: String = seen
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ")
+                .chars()
+                .take(400)
+                .collect();
+            Err(format!(
+                "backend: wgpu found no usable adapter ({why}); install a GPU driver, or on a \
+                 machine without a GPU the software Vulkan driver (`apt-get install -y \
+                 mesa-vulkan-drivers`), or use backend=flex"
+            ))
+        }
     }
 }

@@ -298,17 +298,87 @@ fn learns_multiroom_n2_s4_within_300k_steps() {
     );
 }
 
-/// wgpu smoke test (CI job with `--features wgpu` and Debian's `mesa-vulkan-drivers` for the
-/// lavapipe software Vulkan device, burn.md §7). Not compiled without the feature.
+/// The first row of a run's `metrics.csv`, column name → value.
+#[cfg(feature = "wgpu")]
+fn first_metrics_row(dir: &Path) -> std::collections::HashMap<String, f64> {
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let row: Vec<f64> = lines
+        .next()
+        .expect("one update")
+        .split(',')
+        .map(|v| v.parse().unwrap_or(f64::NAN))
+        .collect();
+    header.iter().map(|h| h.to_string()).zip(row).collect()
+}
+
+/// wgpu smoke test: the tiny config trains on wgpu (a GPU, or lavapipe from Debian's
+/// `mesa-vulkan-drivers` on CI, burn.md §7) and its first update computes the same PPO as flex:
+/// same seed → same init and rollout, so the losses agree to float tolerance. Compiled with
+/// `--features wgpu` (the README's test command); without a Vulkan device it fails with the
+/// backend's "no usable adapter" message, never silently.
 #[cfg(feature = "wgpu")]
 #[test]
-fn tiny_config_trains_on_wgpu() {
+fn tiny_config_trains_on_wgpu_and_matches_flex() {
+    let config = root().join("configs/tiny/multiroom-ppo.json");
+    let runtime = std::env::temp_dir().join(format!("hra-xdg-{}", std::process::id()));
+    std::fs::create_dir_all(&runtime).expect("runtime dir");
     let dir = scratch("wgpu");
-    let o = train(
-        &root().join("configs/tiny/multiroom-ppo.json"),
-        &dir,
-        &["backend=wgpu"],
-    );
+    let mut cmd = hra();
+    cmd.current_dir(root())
+        .env("XDG_RUNTIME_DIR", &runtime) // Mesa complains on stderr without one (burn.md §7)
+        .args([
+            "train",
+            &config.to_string_lossy(),
+            "--out",
+            &dir.to_string_lossy(),
+        ])
+        .args(["--set", "backend=wgpu"]);
+    let o = cmd.output().expect("run hra");
     check_run_dir(&dir, &o);
+    let flex_dir = scratch("wgpu-flex-reference");
+    check_run_dir(&flex_dir, &train(&config, &flex_dir, &["backend=flex"]));
+    let (gpu, cpu) = (first_metrics_row(&dir), first_metrics_row(&flex_dir));
+    for col in [
+        "policy_loss",
+        "value_loss",
+        "entropy",
+        "explained_variance_h0",
+    ] {
+        let (g, c) = (gpu[col], cpu[col]);
+        assert!(
+            g.is_finite() && (g - c).abs() <= 1e-3 * (1.0 + c.abs()),
+            "first update {col}: wgpu {g} vs flex {c}"
+        );
+    }
+    for d in [&dir, &flex_dir, &runtime] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// A wgpu adapter that does not exist (CubeCL's `CUBECL_WGPU_DEFAULT_DEVICE` override pointing at
+/// discrete GPU #99) is a one-line error before training, exit code 2, not a panic.
+#[cfg(feature = "wgpu")]
+#[test]
+fn wgpu_without_an_adapter_is_a_clear_error() {
+    let dir = scratch("wgpu-no-adapter");
+    let o = hra()
+        .current_dir(root())
+        .env("CUBECL_WGPU_DEFAULT_DEVICE", "DiscreteGpu(99)")
+        .args(["train", "configs/tiny/multiroom-ppo.json", "--out"])
+        .arg(&dir)
+        .args(["--set", "backend=wgpu"])
+        .output()
+        .expect("run hra");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("backend: wgpu found no usable adapter")
+            && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!dir.join("metrics.csv").exists(), "no training happened");
     let _ = std::fs::remove_dir_all(&dir);
 }
