@@ -4,11 +4,12 @@
 //! stepping, rollout inference, advantages and the PPO update.
 //!
 //! `cargo bench --bench train_sps`; env vars: `HRA_BENCH_UPDATES` (default 10),
-//! `HRA_BENCH_BACKENDS` (default `flex`; e.g. `flex,ndarray`), `HRA_BENCH_THREADS` (default 1).
+//! `HRA_BENCH_BACKENDS` (default `flex`; e.g. `flex,ndarray`), `HRA_BENCH_THREADS` (default 1),
+//! `HRA_BENCH_REPEATS` (default 3: ppo and hra-avg runs interleaved, medians reported).
 
-/// The binary's allocator, so that the benchmark measures what `hra train` runs.
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+/// The binary's allocator and its settings, so that the benchmark measures what `hra train` runs.
+#[path = "../src/allocator.rs"]
+mod allocator;
 
 use std::time::Instant;
 
@@ -69,6 +70,7 @@ fn device(name: &str) -> Device {
 }
 
 fn main() {
+    allocator::keep_freed_memory();
     let updates: usize = std::env::var("HRA_BENCH_UPDATES")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -82,50 +84,84 @@ fn main() {
         .num_threads(threads)
         .build_global()
         .expect("rayon pool");
+    let repeats: usize = std::env::var("HRA_BENCH_REPEATS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3)
+        .max(1);
+    let runs = [
+        ("ppo 1 head", AdvantageMode::Ppo, vec![0.99]),
+        (
+            "hra-avg 5 heads",
+            AdvantageMode::HraAvg,
+            vec![0.90, 0.95, 0.97, 0.98, 0.99],
+        ),
+    ];
     for backend in backends.split(',') {
-        let mut walls = Vec::new();
-        for (label, mode, gammas) in [
-            ("ppo 1 head", AdvantageMode::Ppo, vec![0.99]),
-            (
-                "hra-avg 5 heads",
-                AdvantageMode::HraAvg,
-                vec![0.90, 0.95, 0.97, 0.98, 0.99],
-            ),
-        ] {
-            let cfg = config(mode, gammas);
-            let venv = VecEnv::new(&VecEnvConfig::new(
-                "MiniGrid-MultiRoom-N2-S4-v0",
-                ObsMode::Symbolic,
-                16,
-                1,
-            ))
-            .expect("env");
-            let mut trainer = Trainer::new(cfg, venv, device(backend)).expect("trainer");
-            trainer.update().expect("warm-up update");
-            let start = Instant::now();
-            let mut t = [0f64; 4];
-            for _ in 0..updates {
-                let m = trainer.update().expect("update");
-                t[0] += m.env_s;
-                t[1] += m.inference_s;
-                t[2] += m.advantage_s;
-                t[3] += m.update_s;
+        // walls[run][repeat]; ppo and hra-avg interleaved so that machine drift hits both.
+        let mut walls = vec![Vec::new(); runs.len()];
+        for _ in 0..repeats {
+            for (k, (label, mode, gammas)) in runs.iter().enumerate() {
+                let wall = timed_run(backend, label, *mode, gammas.clone(), updates);
+                walls[k].push(wall);
             }
-            let wall = start.elapsed().as_secs_f64();
-            let steps = (updates * 16 * 128) as f64;
+        }
+        let median = |v: &[f64]| {
+            let mut v = v.to_vec();
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let steps = (updates * 16 * 128) as f64;
+        for (k, (label, ..)) in runs.iter().enumerate() {
             println!(
-                "train_sps {backend:8} {label:16}: {:>7.0} SPS over {updates} updates ({wall:.1} s); env {:.1}% inference {:.1}% advantages {:.1}% update {:.1}%",
-                steps / wall,
-                100.0 * t[0] / wall,
-                100.0 * t[1] / wall,
-                100.0 * t[2] / wall,
-                100.0 * t[3] / wall
+                "train_sps {backend:8} {label:16}: median {:>7.0} SPS over {repeats} runs",
+                steps / median(&walls[k])
             );
-            walls.push(wall);
         }
         println!(
-            "train_sps {backend:8} HRA 5-head / 1-head wall ratio: {:.3}",
-            walls[1] / walls[0]
+            "train_sps {backend:8} HRA 5-head / 1-head wall ratio (medians of {repeats}): {:.3}",
+            median(&walls[1]) / median(&walls[0])
         );
     }
+}
+
+/// One trainer, one warm-up update, then `updates` timed updates; prints the split and returns the
+/// wall time of the timed updates.
+fn timed_run(
+    backend: &str,
+    label: &str,
+    mode: AdvantageMode,
+    gammas: Vec<f64>,
+    updates: usize,
+) -> f64 {
+    let cfg = config(mode, gammas);
+    let venv = VecEnv::new(&VecEnvConfig::new(
+        "MiniGrid-MultiRoom-N2-S4-v0",
+        ObsMode::Symbolic,
+        16,
+        1,
+    ))
+    .expect("env");
+    let mut trainer = Trainer::new(cfg, venv, device(backend)).expect("trainer");
+    trainer.update().expect("warm-up update");
+    let start = Instant::now();
+    let mut t = [0f64; 4];
+    for _ in 0..updates {
+        let m = trainer.update().expect("update");
+        t[0] += m.env_s;
+        t[1] += m.inference_s;
+        t[2] += m.advantage_s;
+        t[3] += m.update_s;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let steps = (updates * 16 * 128) as f64;
+    println!(
+        "train_sps {backend:8} {label:16}: {:>7.0} SPS over {updates} updates ({wall:.1} s); env {:.1}% inference {:.1}% advantages {:.1}% update {:.1}%",
+        steps / wall,
+        100.0 * t[0] / wall,
+        100.0 * t[1] / wall,
+        100.0 * t[2] / wall,
+        100.0 * t[3] / wall
+    );
+    wall
 }

@@ -10,9 +10,9 @@
 //! `HRA_BENCH_ONLY` (substring filter on `backend/arch/size`, e.g. `flex/minigrid`),
 //! `HRA_BENCH_THREADS` (compute threads, default 1).
 
-/// The binary's allocator, so that the benchmark measures what `hra train` runs.
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+/// The binary's allocator and its settings, so that the benchmark measures what `hra train` runs.
+#[path = "../src/allocator.rs"]
+mod allocator;
 
 use std::time::Instant;
 
@@ -111,6 +111,7 @@ fn bench(label: &str, case: &Case, device: Device, secs: f64) {
 
 #[allow(deprecated)] // Device::ndarray is deprecated upstream; benchmarked on purpose.
 fn main() {
+    allocator::keep_freed_memory();
     let secs: f64 = std::env::var("HRA_BENCH_SECS")
         .ok()
         .and_then(|s| s.parse().ok())

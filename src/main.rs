@@ -3,6 +3,7 @@
 //! Each subcommand lives in its own module under `commands/`. Errors are `anyhow` with context; an
 //! [`InputError`] (bad config, file, argument, trace) exits with code 2, any other failure with 1.
 
+mod allocator;
 mod backend;
 mod commands;
 mod config;
@@ -13,10 +14,6 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 pub use input_error::InputError;
-
-/// Burn allocates a fresh buffer per op; mimalloc keeps them in user space (see Cargo.toml).
-#[global_allocator]
-static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 #[derive(Parser)]
 #[command(
@@ -40,6 +37,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    allocator::keep_freed_memory();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Advantages(args) => commands::advantages::run(args),
