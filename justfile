@@ -24,8 +24,8 @@ test-slow:
 # Formatting, lints (warnings are errors) and docs.
 lint:
     cargo fmt --all -- --check
-    cargo clippy --workspace --all-targets -- -D warnings
-    RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps
+    cargo clippy --workspace --all-targets --features wgpu -- -D warnings
+    RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --features wgpu
 
 # Criterion benchmarks of every crate (hra-core's GAE kernel, env stepping, ...).
 bench *ARGS:

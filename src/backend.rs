@@ -83,7 +83,7 @@ fn probe(device: Device) -> Result<Device, String> {
     }));
     std::panic::set_hook(hook);
     match outcome {
-        Ok(Some(sum)) if sum == 3.0 => Ok(device),
+        Ok(Some(3.0)) => Ok(device),
         Ok(other) => Err(format!(
             "backend: wgpu computed 1 + 2 = {other:?} on its default adapter; use backend=flex"
         )),
