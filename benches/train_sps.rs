@@ -16,37 +16,13 @@ use std::time::Instant;
 use burn::prelude::*;
 use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
 use hra_nets::{Arch, NetConfig};
-use hra_ppo::{
-    AdvantageConfig, AdvantageMode, HypConfig, PpoConfig, RewardScaling, Trainer, TrainerConfig,
-};
+use hra_ppo::{AdvantageConfig, AdvantageMode, HypConfig, PpoConfig, Trainer, TrainerConfig};
 
 fn config(mode: AdvantageMode, gammas: Vec<f64>) -> TrainerConfig {
     TrainerConfig {
         seed: 1,
         total_steps: 1_000_000,
-        ppo: PpoConfig {
-            num_envs: 16,
-            num_steps: 128,
-            epochs: 4,
-            minibatches: 4,
-            learning_rate: 5e-4,
-            anneal_lr: false,
-            adam_eps: 1e-5,
-            clip_coef: 0.2,
-            clip_value_loss: true,
-            vf_coef: 0.5,
-            ent_coef: 0.01,
-            max_grad_norm: 0.5,
-            gae_lambda: 0.95,
-            norm_adv: true,
-            bootstrap_truncation: false,
-            reward_scaling: RewardScaling {
-                enabled: true,
-                gamma: 0.99,
-                clip: 1.0,
-                epsilon: 1e-8,
-            },
-        },
+        ppo: PpoConfig::default(), // the peer's settings: 16 × 128, 4 epochs × 4 minibatches
         advantage: AdvantageConfig {
             mode,
             gammas,

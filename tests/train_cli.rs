@@ -382,3 +382,14 @@ fn wgpu_without_an_adapter_is_a_clear_error() {
     assert!(!dir.join("metrics.csv").exists(), "no training happened");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `PpoConfig::default()` (what benches and tests build on) is the default run's `ppo` section.
+#[test]
+fn ppo_default_is_the_minigrid_multiroom_config() {
+    let cfg: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("configs/minigrid-multiroom.json")).expect("config"),
+    )
+    .expect("json");
+    let ppo: hra_ppo::PpoConfig = serde_json::from_value(cfg["ppo"].clone()).expect("ppo section");
+    assert_eq!(ppo, hra_ppo::PpoConfig::default());
+}

@@ -44,6 +44,37 @@ pub struct PpoConfig {
     pub reward_scaling: RewardScaling,
 }
 
+impl Default for PpoConfig {
+    /// The PPO section of `configs/minigrid-multiroom.json`: the author's values (§1.1, §1.7:
+    /// 16 envs × 128 steps, Adam eps 1e-5, clip 0.2, value clipping, reward clip ±1) with the
+    /// PyTorch peer's 4 epochs × 4 minibatches.
+    fn default() -> Self {
+        Self {
+            num_envs: 16,
+            num_steps: 128,
+            epochs: 4,
+            minibatches: 4,
+            learning_rate: 5e-4,
+            anneal_lr: false,
+            adam_eps: 1e-5,
+            clip_coef: 0.2,
+            clip_value_loss: true,
+            vf_coef: 0.5,
+            ent_coef: 0.01,
+            max_grad_norm: 0.5,
+            gae_lambda: 0.95,
+            norm_adv: true,
+            bootstrap_truncation: false,
+            reward_scaling: RewardScaling {
+                enabled: true,
+                gamma: 0.99,
+                clip: 1.0,
+                epsilon: 1e-8,
+            },
+        }
+    }
+}
+
 /// Reward scaling by the running discounted return's standard deviation (§1.2, TV7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

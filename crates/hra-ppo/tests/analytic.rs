@@ -63,23 +63,13 @@ fn ppo(num_envs: usize, num_steps: usize) -> PpoConfig {
         num_steps,
         epochs: 2,
         minibatches: 2,
-        learning_rate: 5e-4,
-        anneal_lr: false,
-        adam_eps: 1e-5,
-        clip_coef: 0.2,
-        clip_value_loss: true,
-        vf_coef: 0.5,
-        ent_coef: 0.01,
-        max_grad_norm: 0.5,
-        gae_lambda: 0.95,
         norm_adv: false,
-        bootstrap_truncation: false,
         reward_scaling: RewardScaling {
             enabled: false,
-            gamma: 0.99,
             clip: 10.0,
-            epsilon: 1e-8,
+            ..PpoConfig::default().reward_scaling
         },
+        ..PpoConfig::default()
     }
 }
 
