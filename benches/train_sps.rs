@@ -56,9 +56,10 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
     let backends = std::env::var("HRA_BENCH_BACKENDS").unwrap_or_else(|_| "flex".into());
-    rayon::ThreadPoolBuilder::new()
+    // Each run executes on a worker of its own pool, as in `hra train` (src/commands/train.rs).
+    let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .build_global()
+        .build()
         .expect("rayon pool");
     let repeats: usize = std::env::var("HRA_BENCH_REPEATS")
         .ok()
@@ -78,7 +79,8 @@ fn main() {
         let mut walls = vec![Vec::new(); runs.len()];
         for _ in 0..repeats {
             for (k, (label, mode, gammas)) in runs.iter().enumerate() {
-                let wall = timed_run(backend, label, *mode, gammas.clone(), updates);
+                let wall =
+                    pool.install(|| timed_run(backend, label, *mode, gammas.clone(), updates));
                 walls[k].push(wall);
             }
         }

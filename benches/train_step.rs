@@ -109,7 +109,6 @@ fn bench(label: &str, case: &Case, device: Device, secs: f64) {
     );
 }
 
-#[allow(deprecated)] // Device::ndarray is deprecated upstream; benchmarked on purpose.
 fn main() {
     allocator::keep_freed_memory();
     let secs: f64 = std::env::var("HRA_BENCH_SECS")
@@ -120,10 +119,16 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    rayon::ThreadPoolBuilder::new()
+    // The run executes on a worker of its own pool, as in `hra train` (src/commands/train.rs).
+    let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
-        .build_global()
+        .build()
         .expect("rayon pool");
+    pool.install(|| run(secs));
+}
+
+#[allow(deprecated)] // Device::ndarray is deprecated upstream; benchmarked on purpose.
+fn run(secs: f64) {
     let only = std::env::var("HRA_BENCH_ONLY").unwrap_or_default();
     let cases = [
         ("impala", Arch::Impala, 7, 256, 15, 5),

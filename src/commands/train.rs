@@ -136,18 +136,29 @@ pub fn run(args: Args) -> Result<ExitCode> {
     // The resolved config is saved before step 0 (design.md "Config and CLI").
     write_atomic(&run_dir.join("config.json"), resolved_json.as_bytes())?;
 
-    if cfg.threads > 0 {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(cfg.threads)
-            .build_global()
-            .context("configuring the compute thread pool")?;
-    }
+    // The whole run executes on a worker of its own compute pool (`threads`; 0 = one per core).
+    // Burn's CPU backends split ops with rayon; from a thread outside the pool every split op is
+    // a cross-thread hand-off, and with the pool installed the caller is worker 0 and works too.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(cfg.threads)
+        .build()
+        .context("configuring the compute thread pool")?;
+    pool.install(|| train_in_pool(&cfg, resolved.obs, &resolved.heads, &run_dir))
+}
+
+/// Steps 1-3 of `hra train` once the run directory exists: build, train with progress and
+/// `metrics.csv`, write `summary.json`.
+fn train_in_pool(
+    cfg: &RunConfig,
+    obs: hra_envs::ObsMode,
+    heads: &hra_core::ResolvedHeads,
+    run_dir: &Path,
+) -> Result<ExitCode> {
     let device = crate::backend::device(&cfg.backend).map_err(InputError::new)?;
-    let venv = hra_envs::VecEnv::new(&cfg.vec_env_config(resolved.obs)?)
-        .context("building the environments")?;
+    let venv =
+        hra_envs::VecEnv::new(&cfg.vec_env_config(obs)?).context("building the environments")?;
     let mut trainer = Trainer::new(cfg.trainer_config(), venv, device)
         .map_err(|e| InputError::new(e.to_string()))?;
-    let heads = resolved.heads;
     let total = trainer.total_updates();
     let steps_total = (total * cfg.ppo.batch_size()) as u64;
 
