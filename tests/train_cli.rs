@@ -19,7 +19,8 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn train(config: &Path, out: &Path, sets: &[&str]) -> Output {
+/// `hra train CONFIG --out OUT --set S…`, run from the repository root, not yet started.
+fn train_command(config: &Path, out: &Path, sets: &[&str]) -> Command {
     let mut cmd = hra();
     cmd.current_dir(root())
         .arg("train")
@@ -29,7 +30,11 @@ fn train(config: &Path, out: &Path, sets: &[&str]) -> Output {
     for s in sets {
         cmd.arg("--set").arg(s);
     }
-    cmd.output().expect("run hra")
+    cmd
+}
+
+fn train(config: &Path, out: &Path, sets: &[&str]) -> Output {
+    train_command(config, out, sets).output().expect("run hra")
 }
 
 fn text(o: &Output) -> String {
@@ -325,17 +330,10 @@ fn tiny_config_trains_on_wgpu_and_matches_flex() {
     let runtime = std::env::temp_dir().join(format!("hra-xdg-{}", std::process::id()));
     std::fs::create_dir_all(&runtime).expect("runtime dir");
     let dir = scratch("wgpu");
-    let mut cmd = hra();
-    cmd.current_dir(root())
+    let o = train_command(&config, &dir, &["backend=wgpu"])
         .env("XDG_RUNTIME_DIR", &runtime) // Mesa complains on stderr without one (burn.md §7)
-        .args([
-            "train",
-            &config.to_string_lossy(),
-            "--out",
-            &dir.to_string_lossy(),
-        ])
-        .args(["--set", "backend=wgpu"]);
-    let o = cmd.output().expect("run hra");
+        .output()
+        .expect("run hra");
     check_run_dir(&dir, &o);
     let flex_dir = scratch("wgpu-flex-reference");
     check_run_dir(&flex_dir, &train(&config, &flex_dir, &["backend=flex"]));
@@ -363,12 +361,9 @@ fn tiny_config_trains_on_wgpu_and_matches_flex() {
 #[test]
 fn wgpu_without_an_adapter_is_a_clear_error() {
     let dir = scratch("wgpu-no-adapter");
-    let o = hra()
-        .current_dir(root())
+    let config = root().join("configs/tiny/multiroom-ppo.json");
+    let o = train_command(&config, &dir, &["backend=wgpu"])
         .env("CUBECL_WGPU_DEFAULT_DEVICE", "DiscreteGpu(99)")
-        .args(["train", "configs/tiny/multiroom-ppo.json", "--out"])
-        .arg(&dir)
-        .args(["--set", "backend=wgpu"])
         .output()
         .expect("run hra");
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
