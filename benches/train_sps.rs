@@ -112,7 +112,7 @@ fn timed_run(
         1,
     ))
     .expect("env");
-    let mut trainer = Trainer::new(cfg, venv, device(backend)).expect("trainer");
+    let mut trainer = Trainer::from_config(cfg, venv, device(backend)).expect("trainer");
     trainer.update().expect("warm-up update");
     let start = Instant::now();
     let mut t = hra_ppo::PhaseTimes::default();

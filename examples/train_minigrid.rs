@@ -27,7 +27,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         ..TrainerConfig::default()
     };
-    let mut trainer = Trainer::new(cfg, venv, Device::flex())?;
+    // Resolution checks every field once and computes the heads' discounts and weights.
+    let resolved = cfg.resolve(venv.spec())?;
+    let mut trainer = Trainer::new(resolved, venv, Device::flex())?;
     println!(
         "heads γ = {:?}, combiner weights = {:?}",
         trainer.heads().head_gammas.as_slice(),

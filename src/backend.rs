@@ -3,56 +3,91 @@
 //! binary was built with: `flex` and `ndarray` by default, `wgpu` with `--features wgpu`.
 
 use burn::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// A Burn backend, as the config's `backend` field names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// Burn's fast CPU backend (the default).
+    Flex,
+    /// burn-ndarray (deprecated upstream, burn.md G8).
+    Ndarray,
+    /// WebGPU through CubeCL (built with `--features wgpu`).
+    Wgpu,
+}
+
+impl Backend {
+    /// Every backend, compiled in or not.
+    pub const ALL: [Backend; 3] = [Backend::Flex, Backend::Ndarray, Backend::Wgpu];
+
+    /// The config spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Flex => "flex",
+            Backend::Ndarray => "ndarray",
+            Backend::Wgpu => "wgpu",
+        }
+    }
+
+    /// Whether this binary was built with it.
+    pub fn is_compiled(self) -> bool {
+        match self {
+            Backend::Flex => cfg!(feature = "flex"),
+            Backend::Ndarray => cfg!(feature = "ndarray"),
+            Backend::Wgpu => cfg!(feature = "wgpu"),
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Backend names this binary was built with.
 pub fn compiled() -> Vec<&'static str> {
-    let mut names = Vec::new();
-    if cfg!(feature = "flex") {
-        names.push("flex");
-    }
-    if cfg!(feature = "ndarray") {
-        names.push("ndarray");
-    }
-    if cfg!(feature = "wgpu") {
-        names.push("wgpu");
-    }
-    names
+    Backend::ALL
+        .into_iter()
+        .filter(|b| b.is_compiled())
+        .map(Backend::name)
+        .collect()
 }
 
-/// Checks that `name` is compiled in; the message names the field and the fix.
-pub fn check(name: &str) -> Result<(), String> {
-    if compiled().contains(&name) {
+/// Checks that `backend` is compiled in (config resolution); the message names the field and
+/// the fix.
+pub fn check(backend: Backend) -> Result<(), String> {
+    if backend.is_compiled() {
         Ok(())
-    } else if ["flex", "ndarray", "wgpu"].contains(&name) {
-        Err(format!(
-            "backend: `{name}` is not compiled into this binary (compiled: {}); rebuild with `cargo build --release --features {name}`",
-            compiled().join(", ")
-        ))
     } else {
-        Err(format!(
-            "backend: unknown backend `{name}`; use \"flex\" (default CPU), \"ndarray\" or \"wgpu\""
-        ))
+        Err(not_compiled(backend))
     }
 }
 
-/// The plain (non-autodiff) device for `name`. Call [`check`] first.
+fn not_compiled(backend: Backend) -> String {
+    format!(
+        "backend: `{backend}` is not compiled into this binary (compiled: {}); rebuild with `cargo build --release --features {backend}`",
+        compiled().join(", ")
+    )
+}
+
+/// The plain (non-autodiff) device for `backend` (checked by [`check`] during resolution).
 ///
 /// # Errors
-/// The [`check`] message if `name` is not compiled in.
-pub fn device(name: &str) -> Result<Device, String> {
-    check(name)?;
-    match name {
+/// wgpu without a usable adapter; a backend that is not compiled in.
+pub fn device(backend: Backend) -> Result<Device, String> {
+    match backend {
         #[cfg(feature = "flex")]
-        "flex" => Ok(Device::flex()),
+        Backend::Flex => Ok(Device::flex()),
         #[cfg(feature = "ndarray")]
         #[allow(deprecated)]
         // burn-ndarray is deprecated upstream (burn.md G8); users asked for it.
-        "ndarray" => Ok(Device::ndarray()),
+        Backend::Ndarray => Ok(Device::ndarray()),
         #[cfg(feature = "wgpu")]
-        "wgpu" => probe(Device::wgpu(DeviceKind::DefaultDevice)),
-        other => Err(format!(
-            "backend: `{other}` is not compiled into this binary"
-        )),
+        Backend::Wgpu => probe(Device::wgpu(DeviceKind::DefaultDevice)),
+        #[allow(unreachable_patterns)] // every backend compiled in
+        other => Err(not_compiled(other)),
     }
 }
 

@@ -3,21 +3,27 @@
 //!
 //! Flow: read the JSON file → apply each `--set path.to.field=value` to the `serde_json::Value`
 //! (the value is parsed as JSON, else taken as a string) → deserialise with
-//! `deny_unknown_fields` everywhere (errors carry the field's path) → [`RunConfig::resolve`]
-//! checks what serde cannot (backend compiled in, env id registered, γ ranges, minibatch
-//! divisibility, net fits the observation). Every failure is an [`InputError`] (exit code 2)
-//! raised before training starts.
+//! `deny_unknown_fields` everywhere; every choice (backend, observation mode, advantage mode,
+//! γ reading, Riemann rule, net arch) is a serde enum, so a wrong name fails here with the
+//! field's path → [`RunConfig::resolve`] checks, once, what serde cannot (backend compiled in,
+//! env id registered, level range, every trainer field via hra-ppo's
+//! [`hra_ppo::TrainerConfig::resolve`]) and returns the [`ResolvedRun`] that `hra train` consumes.
+//! Every failure is an [`InputError`] (exit code 2) raised before training starts; typed library
+//! errors get their JSON path here, in [`json_path`].
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use hra_core::ResolvedHeads;
-use hra_nets::NetConfig;
-use hra_ppo::{AdvantageConfig, PpoConfig, TrainerConfig};
+use hra_envs::{EnvSpec, LevelSampler, ObsMode, VecEnvConfig};
+use hra_nets::{NetConfig, NetField};
+use hra_ppo::{
+    AdvantageConfig, ConfigError, PpoConfig, ResolvedTrainer, TrainerConfig, TrainerField,
+};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::InputError;
+use crate::backend::Backend;
 
 /// A complete run: what `configs/*.json` holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -30,7 +36,7 @@ pub struct RunConfig {
     /// Environment steps (rounded down to whole updates of `num_envs × num_steps`).
     pub total_steps: u64,
     /// `"flex"` (default CPU backend), `"ndarray"`, or `"wgpu"` (built with `--features wgpu`).
-    pub backend: String,
+    pub backend: Backend,
     /// Compute threads for the CPU backends (rayon pool); 0 = one per core. On 2 cores one thread
     /// is often faster for the small MiniGrid nets (burn.md §5.3).
     pub threads: usize,
@@ -53,7 +59,7 @@ pub struct EnvConfig {
     /// Registered id, e.g. `MiniGrid-MultiRoom-N2-S4-v0`.
     pub id: String,
     /// `"symbolic"` or `"rgb"`.
-    pub obs: String,
+    pub obs: ObsMode,
     /// First training level seed.
     pub level_start: u64,
     /// Number of training levels `level_start ..` (0 = unbounded), see hra-envs `LevelSampler`.
@@ -68,12 +74,21 @@ pub struct LogConfig {
     pub episode_window: usize,
 }
 
-/// Reads `path` and applies the `--set` overrides, without deserialising.
+/// Reads `path` and applies the `--set` overrides, without deserialising. A run directory's
+/// `config.json` (a [`RunRecord`]) is accepted too: its `run` section is the config, so
+/// `hra train RUN_DIR/config.json` trains that run again.
 pub fn load_value(path: &Path, sets: &[String]) -> Result<Value> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading config {}", path.display()))?;
     let mut value: Value = serde_json::from_str(&text)
         .map_err(|e| InputError::new(format!("{}: not valid JSON: {e}", path.display())))?;
+    if let Some(run) = value
+        .as_object_mut()
+        .filter(|o| o.len() == 2 && o.contains_key("resolved"))
+        .and_then(|o| o.remove("run"))
+    {
+        value = run;
+    }
     for set in sets {
         apply_set(&mut value, set)?;
     }
@@ -128,61 +143,75 @@ pub fn from_value(value: Value, origin: &str) -> Result<RunConfig> {
     })
 }
 
-/// A config that passed every check, with what the checks computed.
-pub struct Resolved {
-    /// The config as written to the run directory.
+/// A run that passed every check, with what the checks computed; what `hra train` consumes.
+pub struct ResolvedRun {
+    /// The config as given.
     pub config: RunConfig,
-    /// Observation mode.
-    pub obs: hra_envs::ObsMode,
-    /// Head discounts and combiner weights.
-    pub heads: ResolvedHeads,
+    /// The training environments: `ppo.num_envs` envs on the training levels, stepped on the
+    /// calling thread (the other cores belong to the network, burn.md §5.3).
+    pub vec_env: VecEnvConfig,
+    /// The trainer, resolved against the environment's spec.
+    pub trainer: ResolvedTrainer,
+}
+
+/// What a run directory's `config.json` holds: the config and what it resolved to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunRecord {
+    /// The run's config (a valid config file on its own).
+    pub run: RunConfig,
+    /// What resolution computed from it.
+    pub resolved: ResolvedFacts,
+}
+
+/// The computed part of a [`RunRecord`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResolvedFacts {
+    /// The hra version that resolved it.
+    pub hra_version: String,
+    /// The environment: id, actions, observation shape, step limit.
+    pub env: EnvSpec,
+    /// The training levels.
+    pub train_levels: LevelRange,
+    /// Discounts the value heads learn (differ from `advantage.gammas` under reading A).
+    pub head_gammas: Vec<f64>,
+    /// Riemann abscissae (HRA-Hyp only).
+    pub abscissae: Option<Vec<f64>>,
+    /// Combiner weights, one per head.
+    pub weights: Vec<f64>,
+    /// Updates the run makes (`total_steps` rounded down to whole batches).
+    pub updates: usize,
+    /// Transitions per update (`ppo.num_envs × ppo.num_steps`).
+    pub batch_size: usize,
+    /// Transitions per minibatch.
+    pub minibatch_size: usize,
+}
+
+/// A level range `start .. start + count`; `count = 0` means unbounded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LevelRange {
+    /// First level seed.
+    pub start: u64,
+    /// Number of levels (0 = unbounded).
+    pub count: u64,
 }
 
 impl RunConfig {
-    /// Checks everything serde cannot; errors name the field.
-    pub fn resolve(self) -> Result<Resolved> {
-        let input = |m: String| InputError::new(m);
-        crate::backend::check(&self.backend).map_err(input)?;
-        let obs =
-            hra_envs::ObsMode::parse(&self.env.obs).map_err(|e| input(format!("env.obs: {e}")))?;
-        let env = hra_envs::make(&self.env.id, obs).map_err(|e| input(format!("env.id: {e}")))?;
-        self.ppo.validate().map_err(|e| input(e.to_string()))?;
-        let heads = self.advantage.resolve().map_err(|e| input(e.to_string()))?;
-        if self.total_steps < self.ppo.batch_size() as u64 {
-            return Err(input(format!(
-                "total_steps = {} is less than one update (ppo.num_envs × ppo.num_steps = {})",
-                self.total_steps,
-                self.ppo.batch_size()
-            )));
-        }
-        if !(self.net.obs_scale > 0.0 && self.net.obs_scale.is_finite()) {
-            return Err(input(format!(
-                "net.obs_scale = {}: must be a positive number",
-                self.net.obs_scale
-            )));
-        }
-        self.vec_env_config(obs)?;
-        let spec = env.spec().clone();
-        check_net_fits(&self.net, spec.obs_shape).map_err(input)?;
-        Ok(Resolved {
-            config: self,
-            obs,
-            heads,
-        })
-    }
-
-    /// The vector-env construction of this config: `ppo.num_envs` envs on the training levels,
-    /// stepped on the calling thread (the other cores belong to the network, burn.md §5.3).
-    pub fn vec_env_config(&self, obs: hra_envs::ObsMode) -> Result<hra_envs::VecEnvConfig> {
-        let mut v = hra_envs::VecEnvConfig::new(&self.env.id, obs, self.ppo.num_envs, self.seed);
-        v.levels = hra_envs::LevelSampler::train(self.env.level_start, self.env.num_levels)
+    /// Checks everything serde cannot, once, and computes what training needs.
+    ///
+    /// # Errors
+    /// An [`InputError`] naming the field by its JSON path and the fix.
+    pub fn resolve(self) -> Result<ResolvedRun> {
+        crate::backend::check(self.backend).map_err(InputError::new)?;
+        let spec = hra_envs::spec(&self.env.id, self.env.obs)
+            .map_err(|e| InputError::new(format!("env.id: {e}")))?;
+        let mut vec_env =
+            VecEnvConfig::new(&self.env.id, self.env.obs, self.ppo.num_envs, self.seed);
+        vec_env.levels = LevelSampler::train(self.env.level_start, self.env.num_levels)
             .map_err(|e| InputError::new(format!("env.level_start/env.num_levels: {e}")))?;
-        Ok(v)
-    }
-
-    /// The trainer's view of this config.
-    pub fn trainer_config(&self) -> TrainerConfig {
-        TrainerConfig {
+        let trainer = TrainerConfig {
             seed: self.seed,
             total_steps: self.total_steps,
             ppo: self.ppo.clone(),
@@ -190,38 +219,156 @@ impl RunConfig {
             net: self.net.clone(),
             episode_window: self.log.episode_window,
         }
+        .resolve(&spec)
+        .map_err(|e| InputError::new(message(&e)))?;
+        Ok(ResolvedRun {
+            config: self,
+            vec_env,
+            trainer,
+        })
     }
 }
 
-fn check_net_fits(net: &NetConfig, hwc: [usize; 3]) -> Result<(), String> {
-    match net.arch {
-        hra_nets::Arch::MinigridCnn => hra_nets::minigrid_cnn::embedding_size(hwc[0], hwc[1])
-            .map(|_| ())
-            .ok_or_else(|| {
-                format!(
-                    "net.arch: `minigrid-cnn` needs at least a 7x7 observation, env gives {}x{}",
-                    hwc[0], hwc[1]
-                )
-            }),
-        hra_nets::Arch::Impala => {
-            if net.channels.is_empty() || net.channels.contains(&0) {
-                Err(
-                    "net.channels: give at least one positive channel count, e.g. [16, 32, 32]"
-                        .into(),
-                )
-            } else if net.hidden == 0 {
-                Err("net.hidden: must be at least 1 (author: 256)".into())
-            } else {
-                Ok(())
-            }
+impl ResolvedRun {
+    /// The record written as the run directory's `config.json`.
+    pub fn record(&self) -> RunRecord {
+        let heads = self.trainer.heads();
+        let ppo = &self.config.ppo;
+        RunRecord {
+            run: self.config.clone(),
+            resolved: ResolvedFacts {
+                hra_version: env!("CARGO_PKG_VERSION").to_string(),
+                env: self.trainer.env().clone(),
+                train_levels: LevelRange {
+                    start: self.vec_env.levels.start_level(),
+                    count: self.vec_env.levels.num_levels(),
+                },
+                head_gammas: heads.head_gammas.as_slice().to_vec(),
+                abscissae: heads.abscissae.clone(),
+                weights: heads.weights.clone(),
+                updates: self.trainer.total_updates(),
+                batch_size: ppo.batch_size(),
+                minibatch_size: ppo.minibatch_size(),
+            },
         }
     }
+}
+
+/// The JSON path in a run config of a trainer field: the one place where the library's typed
+/// fields meet this binary's config layout.
+pub fn json_path(field: TrainerField) -> String {
+    match field {
+        TrainerField::TotalSteps => "total_steps".into(),
+        TrainerField::EpisodeWindow => "log.episode_window".into(),
+        TrainerField::Ppo(f) => format!("ppo.{}", f.name()),
+        TrainerField::Advantage(f) => format!("advantage.{}", f.name()),
+        // The head count comes from the discounts, the shapes from the environment.
+        TrainerField::Net(NetField::NumHeads) => "advantage.gammas".into(),
+        TrainerField::Net(NetField::NumActions | NetField::ObsShape) => "env.id".into(),
+        TrainerField::Net(f) => format!("net.{}", f.name()),
+    }
+}
+
+/// A trainer config error as the user reads it: `json.path: problem and fix`.
+fn message(e: &ConfigError) -> String {
+    format!("{}: {}", json_path(e.field), e.problem)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn every_trainer_field_maps_to_a_field_of_the_run_config() {
+        use hra_ppo::{AdvantageField, PpoField};
+        let config = serde_json::to_value(RunConfig {
+            name: "x".into(),
+            seed: 1,
+            total_steps: 1,
+            backend: Backend::Flex,
+            threads: 1,
+            env: EnvConfig {
+                id: "MiniGrid-MultiRoom-N2-S4-v0".into(),
+                obs: ObsMode::Symbolic,
+                level_start: 0,
+                num_levels: 0,
+            },
+            net: NetConfig::default(),
+            advantage: AdvantageConfig::default(),
+            ppo: PpoConfig::default(),
+            log: LogConfig { episode_window: 1 },
+        })
+        .expect("serialises");
+        let mut fields = vec![TrainerField::TotalSteps, TrainerField::EpisodeWindow];
+        fields.extend(
+            [
+                PpoField::NumEnvs,
+                PpoField::NumSteps,
+                PpoField::Epochs,
+                PpoField::Minibatches,
+                PpoField::LearningRate,
+                PpoField::AdamEps,
+                PpoField::ClipCoef,
+                PpoField::MaxGradNorm,
+                PpoField::GaeLambda,
+                PpoField::VfCoef,
+                PpoField::EntCoef,
+                PpoField::RewardScaling,
+            ]
+            .map(TrainerField::Ppo),
+        );
+        fields.extend([AdvantageField::Gammas, AdvantageField::HypK].map(TrainerField::Advantage));
+        fields.extend(
+            [
+                NetField::Arch,
+                NetField::Channels,
+                NetField::Hidden,
+                NetField::ObsScale,
+                NetField::NumActions,
+                NetField::NumHeads,
+                NetField::ObsShape,
+            ]
+            .map(TrainerField::Net),
+        );
+        for field in fields {
+            let path = json_path(field);
+            let mut node = &config;
+            for part in path.split('.') {
+                node = node
+                    .get(part)
+                    .unwrap_or_else(|| panic!("{field:?} maps to `{path}`, not in the config"));
+            }
+        }
+    }
+
+    #[test]
+    fn a_run_record_reads_back_as_its_config() {
+        let dir = std::env::temp_dir().join(format!("hra-record-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let file = root.join("configs/minigrid-multiroom.json");
+        let value = load_value(&file, &[]).expect("config");
+        let run = from_value(value.clone(), "config")
+            .expect("valid")
+            .resolve()
+            .expect("resolves");
+        let record = run.record();
+        assert_eq!(
+            record.resolved.head_gammas,
+            vec![0.9, 0.95, 0.97, 0.98, 0.99]
+        );
+        assert_eq!(record.resolved.weights, vec![0.2; 5]);
+        assert_eq!(record.resolved.updates, 1_000_000 / 2048);
+        let saved = dir.join("config.json");
+        std::fs::write(&saved, serde_json::to_string_pretty(&record).expect("json"))
+            .expect("write");
+        let text = std::fs::read_to_string(&saved).expect("read");
+        let back: RunRecord = serde_json::from_str(&text).expect("a record reads back");
+        assert_eq!(back, record);
+        assert_eq!(load_value(&saved, &[]).expect("as a config"), value);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 
     #[test]
     fn set_replaces_existing_fields_and_parses_json() {

@@ -7,6 +7,7 @@ mod allocator;
 mod backend;
 mod commands;
 mod config;
+mod flat_record;
 mod input_error;
 
 use std::process::ExitCode;

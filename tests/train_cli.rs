@@ -142,7 +142,11 @@ fn the_finiteness_check_catches_nan_in_the_summary() {
 
 fn check_run_dir(dir: &Path, o: &Output) {
     assert!(o.status.success(), "{}", text(o));
-    let cfg = read_json(&dir.join("config.json"));
+    // config.json is the resolved run: the config under `run`, what it resolved to under
+    // `resolved`.
+    let record = read_json(&dir.join("config.json"));
+    let cfg = &record["run"];
+    let resolved = &record["resolved"];
     let summary = read_json(&dir.join("summary.json"));
     let csv = std::fs::read_to_string(dir.join("metrics.csv")).expect("metrics.csv");
     let lines: Vec<&str> = csv.lines().collect();
@@ -158,6 +162,11 @@ fn check_run_dir(dir: &Path, o: &Output) {
         updates,
         cfg["total_steps"].as_u64().expect("total") / per_update
     );
+    assert_eq!(resolved["updates"].as_u64(), Some(updates));
+    assert_eq!(resolved["batch_size"].as_u64(), Some(per_update));
+    assert_eq!(resolved["head_gammas"], summary["head_gammas"]);
+    assert_eq!(resolved["weights"], summary["weights"]);
+    assert_eq!(resolved["env"]["id"], cfg["env"]["id"]);
     let header: Vec<&str> = lines[0].split(',').collect();
     for col in [
         "global_step",
@@ -287,6 +296,21 @@ fn bad_configs_fail_before_training_naming_the_field() {
         (vec!["ppo.learning_rate=-1"], "ppo.learning_rate"),
         (vec!["ppo.minibatchs=4"], "minibatchs"),
         (vec!["ppo.epochs"], "--set"),
+        // Typed library errors reach the user under the config's own paths.
+        (
+            vec!["log.episode_window=0"],
+            "log.episode_window: must be at least 1",
+        ),
+        (vec!["net.obs_scale=0"], "net.obs_scale"),
+        (
+            vec!["total_steps=10"],
+            "total_steps: 10 is less than one update",
+        ),
+        (vec!["env.obs=pixels"], "env.obs"),
+        (
+            vec!["advantage.hyp.riemann=middle"],
+            "advantage.hyp.riemann",
+        ),
     ];
     for (sets, needle) in cases {
         let o = train(&config, &out, &sets);
@@ -380,7 +404,7 @@ fn learns_multiroom_n2_s4_within_300k_steps() {
     check_run_dir(&dir, &o);
     let cfg = read_json(&dir.join("config.json"));
     assert_eq!(
-        cfg["log"]["episode_window"], 100,
+        cfg["run"]["log"]["episode_window"], 100,
         "the bar is calibrated on the mean of the last 100 episodes"
     );
     let summary = read_json(&dir.join("summary.json"));

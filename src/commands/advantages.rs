@@ -13,6 +13,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use hra_core::combine::{Combiner, GammaReading, Hyperbolic, RiemannRule, combine, resolve};
 use hra_core::gae::{GaeInputs, multi_head_gae};
+use hra_ppo::{GammaReadingDef, RiemannRuleDef};
 use serde::de::{self, Deserializer};
 use serde::{Deserialize, Serialize};
 
@@ -108,10 +109,10 @@ struct Case {
     combine: CombineSpec,
     #[serde(default)]
     k: Option<Finite>,
-    #[serde(default)]
-    gammas_are: Option<GammaReadingSpec>,
-    #[serde(default)]
-    riemann: Option<RiemannSpec>,
+    #[serde(default, with = "GammaReadingDef")]
+    gammas_are: GammaReading,
+    #[serde(default, with = "RiemannRuleDef")]
+    riemann: RiemannRule,
     /// Divide the hyperbolic weights by their sum (hra's extension; default false).
     #[serde(default)]
     normalize_weights: bool,
@@ -132,20 +133,6 @@ enum CombineSpec {
     Hyperbolic,
     Largest,
     Single(usize),
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "kebab-case")]
-enum GammaReadingSpec {
-    HeadDiscounts,
-    Abscissae,
-}
-
-#[derive(Deserialize)]
-#[serde(rename_all = "lowercase")]
-enum RiemannSpec {
-    Lower,
-    Upper,
 }
 
 /// A finite number. JSON has no NaN, but Python's `json` writes `NaN`/`Infinity`; those are
@@ -259,14 +246,8 @@ fn compute_case(case: &Case, prefix: &str) -> anyhow::Result<CaseOutput> {
                     )
                 })?
                 .0,
-            gammas_are: match case.gammas_are {
-                Some(GammaReadingSpec::Abscissae) => GammaReading::Abscissae,
-                Some(GammaReadingSpec::HeadDiscounts) | None => GammaReading::HeadDiscounts,
-            },
-            riemann: match case.riemann {
-                Some(RiemannSpec::Upper) => RiemannRule::Upper,
-                Some(RiemannSpec::Lower) | None => RiemannRule::Lower,
-            },
+            gammas_are: case.gammas_are,
+            riemann: case.riemann,
             normalize: case.normalize_weights,
         }),
     };

@@ -3,7 +3,7 @@
 //! `summary.json`.
 
 use std::fs::{self, File};
-use std::io::{BufWriter, IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
@@ -13,8 +13,8 @@ use hra_ppo::{PhaseTimes, Trainer, UpdateMetrics};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use crate::InputError;
-use crate::config::{self, RunConfig};
+use crate::config::{self, ResolvedRun, RunConfig};
+use crate::{InputError, flat_record};
 
 /// Arguments of `hra train`.
 #[derive(clap::Args, Debug)]
@@ -40,75 +40,42 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
-fn csv_header(heads: usize) -> String {
-    let mut cols: Vec<String> = [
-        "update",
-        "global_step",
-        "sps",
-        "episodes",
-        "episode_return",
-        "episode_length",
-        "policy_loss",
-        "value_loss",
-        "entropy",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    cols.extend((0..heads).map(|h| format!("value_loss_h{h}")));
-    cols.extend((0..heads).map(|h| format!("explained_variance_h{h}")));
-    cols.extend(
-        [
-            "approx_kl",
-            "clip_fraction",
-            "grad_norm",
-            "learning_rate",
-            "env_s",
-            "inference_s",
-            "advantage_s",
-            "update_s",
-        ]
-        .iter()
-        .map(|s| s.to_string()),
-    );
-    cols.join(",")
+/// `metrics.csv`: one row per update, the columns of [`UpdateMetrics`]'s serde form
+/// ([`flat_record`](crate::flat_record)), flushed after every row.
+struct MetricsCsv {
+    writer: csv::Writer<File>,
+    columns: Option<Vec<String>>,
 }
 
-/// A value that may not exist yet (no episode finished): an empty cell, never `NaN`.
-fn optional(v: Option<f64>) -> String {
-    v.map_or_else(String::new, |v| v.to_string())
+impl MetricsCsv {
+    fn create(path: &Path) -> Result<Self> {
+        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+        Ok(Self {
+            writer: csv::Writer::from_writer(file),
+            columns: None,
+        })
+    }
+
+    fn write(&mut self, m: &UpdateMetrics) -> Result<()> {
+        let row = flat_record::flatten(m).context("metrics.csv")?;
+        match &self.columns {
+            None => {
+                self.writer.write_record(&row.names)?;
+                self.columns = Some(row.names);
+            }
+            Some(columns) => anyhow::ensure!(
+                *columns == row.names,
+                "metrics.csv: the columns changed between updates"
+            ),
+        }
+        self.writer.write_record(&row.cells)?;
+        self.writer.flush().context("flushing metrics.csv")
+    }
 }
 
 /// The mean return for people to read: three decimals, or `-` before the first episode.
 fn shown_return(r: Option<f64>) -> String {
     r.map_or_else(|| "-".into(), |r| format!("{r:.3}"))
-}
-
-fn csv_row(m: &UpdateMetrics) -> String {
-    let mut cols = vec![
-        m.update.to_string(),
-        m.global_step.to_string(),
-        format!("{:.1}", m.sps),
-        m.episodes.to_string(),
-        optional(m.episode_return),
-        optional(m.episode_length),
-        m.policy_loss.to_string(),
-        m.value_loss.to_string(),
-        m.entropy.to_string(),
-    ];
-    cols.extend(m.value_loss_per_head.iter().map(|v| v.to_string()));
-    cols.extend(m.explained_variance.iter().map(|v| v.to_string()));
-    cols.extend([
-        m.approx_kl.to_string(),
-        m.clip_fraction.to_string(),
-        m.grad_norm.to_string(),
-        m.learning_rate.to_string(),
-        format!("{:.6}", m.times.env_s),
-        format!("{:.6}", m.times.inference_s),
-        format!("{:.6}", m.times.advantage_s),
-        format!("{:.6}", m.times.update_s),
-    ]);
-    cols.join(",")
 }
 
 /// Runs `hra train`.
@@ -117,9 +84,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let value = config::load_value(&args.config, &args.sets)?;
     let cfg: RunConfig = config::from_value(value, &origin)?;
     let resolved = cfg.resolve()?;
-    let cfg = resolved.config;
-    let resolved_json =
-        serde_json::to_string_pretty(&cfg).context("serialising the resolved config")?;
+    let resolved_json = serde_json::to_string_pretty(&resolved.record())
+        .context("serialising the resolved config")?;
+    let cfg = &resolved.config;
     if args.check {
         println!("{resolved_json}");
         return Ok(ExitCode::SUCCESS);
@@ -143,7 +110,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     }
     fs::create_dir_all(&run_dir)
         .with_context(|| format!("creating run directory {}", run_dir.display()))?;
-    // The resolved config is saved before step 0 (docs/ARCHITECTURE.md, "Config and CLI").
+    // The resolved run is saved before step 0 (docs/ARCHITECTURE.md, "Config and CLI").
     write_atomic(&run_dir.join("config.json"), resolved_json.as_bytes())?;
 
     // The whole run executes on a worker of its own compute pool (`threads`; 0 = one per core).
@@ -153,30 +120,25 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .num_threads(cfg.threads)
         .build()
         .context("configuring the compute thread pool")?;
-    pool.install(|| train_in_pool(&cfg, resolved.obs, &resolved.heads, &run_dir))
+    pool.install(|| train_in_pool(resolved, &run_dir))
 }
 
 /// Steps 1-3 of `hra train` once the run directory exists: build, train with progress and
 /// `metrics.csv`, write `summary.json`.
-fn train_in_pool(
-    cfg: &RunConfig,
-    obs: hra_envs::ObsMode,
-    heads: &hra_core::ResolvedHeads,
-    run_dir: &Path,
-) -> Result<ExitCode> {
-    let device = crate::backend::device(&cfg.backend).map_err(InputError::new)?;
-    let venv =
-        hra_envs::VecEnv::new(&cfg.vec_env_config(obs)?).context("building the environments")?;
-    let mut trainer = Trainer::new(cfg.trainer_config(), venv, device)
-        .map_err(|e| InputError::new(e.to_string()))?;
+fn train_in_pool(run: ResolvedRun, run_dir: &Path) -> Result<ExitCode> {
+    let ResolvedRun {
+        config: cfg,
+        vec_env,
+        trainer,
+    } = run;
+    let heads = trainer.heads().clone();
+    let device = crate::backend::device(cfg.backend).map_err(InputError::new)?;
+    let venv = hra_envs::VecEnv::new(&vec_env).context("building the environments")?;
+    let mut trainer = Trainer::new(trainer, venv, device).context("building the trainer")?;
     let total = trainer.total_updates();
     let steps_total = (total * cfg.ppo.batch_size()) as u64;
 
-    let metrics_path = run_dir.join("metrics.csv");
-    let file = File::create(&metrics_path)
-        .with_context(|| format!("creating {}", metrics_path.display()))?;
-    let mut csv = BufWriter::new(file);
-    writeln!(csv, "{}", csv_header(heads.head_gammas.len())).context("writing metrics.csv")?;
+    let mut csv = MetricsCsv::create(&run_dir.join("metrics.csv"))?;
 
     let tty = std::io::stdout().is_terminal();
     let bar = if tty {
@@ -211,8 +173,7 @@ fn train_in_pool(
     let mut times = PhaseTimes::default();
     for _ in 0..total {
         let m = trainer.update().context("training update")?;
-        writeln!(csv, "{}", csv_row(&m)).context("writing metrics.csv")?;
-        csv.flush().context("flushing metrics.csv")?;
+        csv.write(&m)?;
         times += m.times;
         let msg = format!(
             "SPS {:.0}  return {}  episodes {}",

@@ -19,8 +19,9 @@ pub use vec_env::{EpisodeStats, StepBuffers, StepOut, VecEnv, VecEnvConfig};
 
 use thiserror::Error;
 
-/// How an environment renders its observation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+/// How an environment renders its observation (`"symbolic"` or `"rgb"` in configs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum ObsMode {
     /// Compact symbolic observation (MiniGrid: the 7×7×3 `image` encoding).
     Symbolic,
@@ -40,7 +41,7 @@ impl ObsMode {
 }
 
 /// Static facts about an environment instance.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EnvSpec {
     /// Registered id, e.g. `MiniGrid-MultiRoom-N4-S5-v1`.
     pub id: String,
@@ -161,6 +162,29 @@ pub fn registered_ids() -> Vec<&'static str> {
     ids.extend_from_slice(minigrid::IDS);
     ids.extend_from_slice(&crafter::IDS);
     ids
+}
+
+/// The spec of the environment registered under `id` observing in `obs`, without building it
+/// (config resolution reads shapes from here).
+///
+/// ```
+/// use hra_envs::{ObsMode, spec};
+///
+/// let s = spec("MiniGrid-MultiRoom-N2-S4-v0", ObsMode::Rgb)?;
+/// assert_eq!((s.obs_shape, s.num_actions), ([56, 56, 3], 7));
+/// # Ok::<(), hra_envs::EnvError>(())
+/// ```
+///
+/// # Errors
+/// [`EnvError::UnknownEnv`] listing the registered ids.
+pub fn spec(id: &str, obs: ObsMode) -> Result<EnvSpec, EnvError> {
+    // Each env family adds its line here, as in [`make`].
+    minigrid::spec(id, obs)
+        .or_else(|| crafter::spec(id, obs))
+        .ok_or_else(|| EnvError::UnknownEnv {
+            id: id.to_string(),
+            known: registered_ids().join(", "),
+        })
 }
 
 /// Creates the environment registered under `id`, observing in `obs` mode.

@@ -231,3 +231,22 @@ fn auto_parallelism_goes_parallel_only_when_it_pays() {
         "2 MiniGrid envs per thread do not pay"
     );
 }
+
+#[test]
+fn spec_without_an_env_is_the_spec_of_the_env() {
+    for id in hra_envs::registered_ids() {
+        for mode in [ObsMode::Symbolic, ObsMode::Rgb] {
+            let built = hra_envs::make(id, mode).expect("registered");
+            assert_eq!(
+                &hra_envs::spec(id, mode).expect("registered"),
+                built.spec(),
+                "{id} {mode:?}"
+            );
+        }
+    }
+    let err = hra_envs::spec("MiniGrid-Nope-v0", ObsMode::Symbolic).expect_err("unknown");
+    assert!(
+        err.to_string().contains("MiniGrid-MultiRoom-N2-S4-v0"),
+        "{err}"
+    );
+}

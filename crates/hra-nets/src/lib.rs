@@ -71,27 +71,142 @@ impl Default for NetConfig {
     }
 }
 
-/// Invalid network configuration for the given shapes.
+/// A field of [`NetConfig`], or a shape [`NetConfig::resolve`] is given, as errors name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NetField {
+    /// [`NetConfig::arch`].
+    Arch,
+    /// [`NetConfig::channels`].
+    Channels,
+    /// [`NetConfig::hidden`].
+    Hidden,
+    /// [`NetConfig::obs_scale`].
+    ObsScale,
+    /// The number of actions.
+    NumActions,
+    /// The number of value heads.
+    NumHeads,
+    /// The observation shape.
+    ObsShape,
+}
+
+impl NetField {
+    /// The field's name (as in [`NetConfig`]'s serde form).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Arch => "arch",
+            Self::Channels => "channels",
+            Self::Hidden => "hidden",
+            Self::ObsScale => "obs_scale",
+            Self::NumActions => "num_actions",
+            Self::NumHeads => "num_heads",
+            Self::ObsShape => "obs_shape",
+        }
+    }
+}
+
+impl std::fmt::Display for NetField {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Invalid network configuration for the given shapes: which field, what is wrong, the fix.
 #[derive(Debug, Error, PartialEq)]
-pub enum NetError {
-    /// The observation is too small for the trunk.
-    #[error("observation {h}x{w} is too small for the {arch:?} trunk (needs at least {min}x{min})")]
-    InputTooSmall {
-        /// Trunk.
-        arch: Arch,
-        /// Height.
-        h: usize,
-        /// Width.
-        w: usize,
-        /// Minimum side.
-        min: usize,
-    },
-    /// A size parameter is zero or a list is empty.
-    #[error("net: `{field}` must be positive / non-empty")]
-    Empty {
-        /// The offending field.
-        field: &'static str,
-    },
+#[error("{field}: {problem}")]
+pub struct NetError {
+    /// The offending field.
+    pub field: NetField,
+    /// What is wrong and how to fix it.
+    pub problem: String,
+}
+
+impl NetError {
+    fn new(field: NetField, problem: impl Into<String>) -> Self {
+        Self {
+            field,
+            problem: problem.into(),
+        }
+    }
+}
+
+/// A [`NetConfig`] checked against the shapes it is built for; [`ResolvedNet::init`] builds it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ResolvedNet {
+    config: NetConfig,
+    obs_hwc: [usize; 3],
+    num_actions: usize,
+    num_heads: usize,
+}
+
+impl NetConfig {
+    /// Checks this config against observations of shape `obs_hwc = [H, W, C]`, `num_actions`
+    /// logits and `num_heads` value heads.
+    ///
+    /// # Errors
+    /// A [`NetError`] naming the field: a zero size or empty channel list, a non-positive
+    /// `obs_scale`, or an observation too small for the trunk.
+    pub fn resolve(
+        &self,
+        obs_hwc: [usize; 3],
+        num_actions: usize,
+        num_heads: usize,
+    ) -> Result<ResolvedNet, NetError> {
+        let [h, w, c] = obs_hwc;
+        if num_actions == 0 {
+            return Err(NetError::new(NetField::NumActions, "must be at least 1"));
+        }
+        if num_heads == 0 {
+            return Err(NetError::new(NetField::NumHeads, "must be at least 1"));
+        }
+        if c == 0 || h == 0 || w == 0 {
+            return Err(NetError::new(
+                NetField::ObsShape,
+                format!("{h}x{w}x{c} has a zero side"),
+            ));
+        }
+        if !(self.obs_scale > 0.0 && self.obs_scale.is_finite()) {
+            return Err(NetError::new(
+                NetField::ObsScale,
+                format!(
+                    "{} must be a positive number (1/255 for pixels, 1 for symbolic codes)",
+                    self.obs_scale
+                ),
+            ));
+        }
+        match self.arch {
+            Arch::Impala => {
+                if self.channels.is_empty() || self.channels.contains(&0) {
+                    return Err(NetError::new(
+                        NetField::Channels,
+                        "give at least one positive channel count, e.g. [16, 32, 32]",
+                    ));
+                }
+                if self.hidden == 0 {
+                    return Err(NetError::new(
+                        NetField::Hidden,
+                        "must be at least 1 (author: 256)",
+                    ));
+                }
+            }
+            Arch::MinigridCnn => {
+                if minigrid_cnn::embedding_size(h, w).is_none() {
+                    return Err(NetError::new(
+                        NetField::Arch,
+                        format!(
+                            "`minigrid-cnn` needs at least a 7x7 observation, the env gives {h}x{w}"
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(ResolvedNet {
+            config: self.clone(),
+            obs_hwc,
+            num_actions,
+            num_heads,
+        })
+    }
 }
 
 /// Memory layout a trunk takes its observation tensor in.
@@ -199,57 +314,36 @@ pub struct ActorCritic {
     obs_scale: f32,
 }
 
-impl ActorCritic {
-    /// Builds the network for observations of shape `obs_hwc = [H, W, C]`, `num_actions` logits
-    /// and `num_heads` value heads, drawing every weight from `seed` (see [`init`]).
-    ///
-    /// ```
-    /// use burn::prelude::*;
-    /// use hra_nets::{ActorCritic, Arch, NetConfig};
-    ///
-    /// let device = Device::flex();
-    /// let cfg = NetConfig { arch: Arch::MinigridCnn, obs_scale: 1.0, ..NetConfig::default() };
-    /// // 7×7×3 MiniGrid views, 7 actions, 5 value heads (one per γ).
-    /// let net = ActorCritic::new(&cfg, [7, 7, 3], 7, 5, 1, &device)?;
-    /// let obs = vec![1u8; 2 * 7 * 7 * 3]; // a batch of 2, u8 HWC
-    /// let (logits, values) = net.forward(net.obs_tensor(&obs, 2, &device));
-    /// assert_eq!(logits.dims(), [2, 7]);
-    /// assert_eq!(values.dims(), [2, 5]);
-    /// # Ok::<(), hra_nets::NetError>(())
-    /// ```
-    pub fn new(
-        cfg: &NetConfig,
-        obs_hwc: [usize; 3],
-        num_actions: usize,
-        num_heads: usize,
-        seed: u64,
-        device: &Device,
-    ) -> Result<Self, NetError> {
-        let [h, w, c] = obs_hwc;
-        if num_actions == 0 {
-            return Err(NetError::Empty {
-                field: "num_actions",
-            });
-        }
-        if num_heads == 0 {
-            return Err(NetError::Empty { field: "num_heads" });
-        }
-        if c == 0 || h == 0 || w == 0 {
-            return Err(NetError::Empty { field: "obs_shape" });
-        }
+impl ResolvedNet {
+    /// The config it was resolved from.
+    pub fn config(&self) -> &NetConfig {
+        &self.config
+    }
+
+    /// Observation shape `[H, W, C]`.
+    pub fn obs_hwc(&self) -> [usize; 3] {
+        self.obs_hwc
+    }
+
+    /// Number of actions (logits).
+    pub fn num_actions(&self) -> usize {
+        self.num_actions
+    }
+
+    /// Number of value heads.
+    pub fn num_heads(&self) -> usize {
+        self.num_heads
+    }
+
+    /// Builds the network on `device`, drawing every weight from `seed` (see [`init`]): the
+    /// same `(config, shapes, seed)` gives the same weights on every backend.
+    pub fn init(&self, seed: u64, device: &Device) -> ActorCritic {
+        let cfg = &self.config;
+        let [h, w, c] = self.obs_hwc;
+        let (num_actions, num_heads) = (self.num_actions, self.num_heads);
         let mut rng = StdRng::seed_from_u64(seed);
         let (trunk, policy, values) = match cfg.arch {
             Arch::Impala => {
-                if cfg.channels.is_empty() || cfg.channels.contains(&0) {
-                    return Err(NetError::Empty {
-                        field: "net.channels",
-                    });
-                }
-                if cfg.hidden == 0 {
-                    return Err(NetError::Empty {
-                        field: "net.hidden",
-                    });
-                }
                 let trunk = ImpalaTrunk::new(
                     c,
                     [h, w],
@@ -287,12 +381,8 @@ impl ActorCritic {
                 )
             }
             Arch::MinigridCnn => {
-                let emb = minigrid_cnn::embedding_size(h, w).ok_or(NetError::InputTooSmall {
-                    arch: Arch::MinigridCnn,
-                    h,
-                    w,
-                    min: 7,
-                })?;
+                let emb = minigrid_cnn::embedding_size(h, w)
+                    .expect("NetConfig::resolve checked the observation size");
                 let trunk = MinigridCnn::new(c, &mut rng, device);
                 let a_hidden = layers::linear(emb, 64, Init::RowNormalized, &mut rng, device);
                 let a_out = layers::linear(64, num_actions, Init::RowNormalized, &mut rng, device);
@@ -311,15 +401,48 @@ impl ActorCritic {
                 )
             }
         };
-        Ok(Self {
+        ActorCritic {
             trunk,
             policy,
             values,
             num_actions,
             num_heads,
-            obs_hwc,
+            obs_hwc: self.obs_hwc,
             obs_scale: cfg.obs_scale,
-        })
+        }
+    }
+}
+
+impl ActorCritic {
+    /// Builds the network for observations of shape `obs_hwc = [H, W, C]`, `num_actions` logits
+    /// and `num_heads` value heads, drawing every weight from `seed` (see [`init`]): shorthand
+    /// for [`NetConfig::resolve`] then [`ResolvedNet::init`].
+    ///
+    /// ```
+    /// use burn::prelude::*;
+    /// use hra_nets::{ActorCritic, Arch, NetConfig};
+    ///
+    /// let device = Device::flex();
+    /// let cfg = NetConfig { arch: Arch::MinigridCnn, obs_scale: 1.0, ..NetConfig::default() };
+    /// // 7×7×3 MiniGrid views, 7 actions, 5 value heads (one per γ).
+    /// let net = ActorCritic::new(&cfg, [7, 7, 3], 7, 5, 1, &device)?;
+    /// let obs = vec![1u8; 2 * 7 * 7 * 3]; // a batch of 2, u8 HWC
+    /// let (logits, values) = net.forward(net.obs_tensor(&obs, 2, &device));
+    /// assert_eq!(logits.dims(), [2, 7]);
+    /// assert_eq!(values.dims(), [2, 5]);
+    /// # Ok::<(), hra_nets::NetError>(())
+    /// ```
+    pub fn new(
+        cfg: &NetConfig,
+        obs_hwc: [usize; 3],
+        num_actions: usize,
+        num_heads: usize,
+        seed: u64,
+        device: &Device,
+    ) -> Result<Self, NetError> {
+        Ok(cfg
+            .resolve(obs_hwc, num_actions, num_heads)?
+            .init(seed, device))
     }
 
     /// The layout [`ActorCritic::forward`] expects its observation tensor in.

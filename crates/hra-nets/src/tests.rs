@@ -85,7 +85,8 @@ fn minigrid_cnn_matches_rl_starter_sizes() {
         208 + 2_080 + 8_256 + (4_160 + 455) + (4_160 + 65)
     );
     let err = ActorCritic::new(&cfg, [5, 5, 3], 7, 1, 0, &flex()).expect_err("too small");
-    assert!(matches!(err, NetError::InputTooSmall { .. }));
+    assert_eq!(err.field, NetField::Arch, "{err}");
+    assert!(err.problem.contains("7x7"), "{err}");
 }
 
 /// Collects every float parameter's values, in visit order.

@@ -1,9 +1,12 @@
-//! The `ppo` and `advantage` sections of a run config, with validation that names the field.
+//! The `ppo` and `advantage` config sections, and the typed errors that name their fields.
+//!
+//! Checking happens once, in [`crate::TrainerConfig::resolve`]; a [`ConfigError`] names the
+//! field by type ([`TrainerField`]) and says the fix. Front ends map the field to their own
+//! spelling (the `hra` binary: its JSON paths).
 
-use hra_core::{Combiner, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};
+use hra_core::{Combiner, CoreError, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};
 use serde::{Deserialize, Serialize};
-
-use crate::PpoError;
+use thiserror::Error;
 
 /// PPO hyper-parameters (algorithms.md §1.1, §1.4, §1.7).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -100,14 +103,15 @@ impl PpoConfig {
         self.batch_size() / self.minibatches.max(1)
     }
 
-    /// Checks every field; the error names the field (as `ppo.<field>`) and the fix.
-    pub fn validate(&self) -> Result<(), PpoError> {
-        let bad = |field: &str, msg: String| Err(PpoError::Config(format!("ppo.{field}: {msg}")));
+    /// Checks every field but `reward_scaling` (which [`crate::TrainerConfig::resolve`] checks
+    /// by building the scaler it keeps).
+    pub(crate) fn check(&self) -> Result<(), ConfigError> {
+        let bad = |field: PpoField, problem: String| Err(ConfigError::ppo(field, problem));
         for (field, v) in [
-            ("num_envs", self.num_envs),
-            ("num_steps", self.num_steps),
-            ("epochs", self.epochs),
-            ("minibatches", self.minibatches),
+            (PpoField::NumEnvs, self.num_envs),
+            (PpoField::NumSteps, self.num_steps),
+            (PpoField::Epochs, self.epochs),
+            (PpoField::Minibatches, self.minibatches),
         ] {
             if v == 0 {
                 return bad(field, "must be at least 1".into());
@@ -120,7 +124,7 @@ impl PpoConfig {
                 .map(|d| d.to_string())
                 .collect();
             return bad(
-                "minibatches",
+                PpoField::Minibatches,
                 format!(
                     "{} does not divide the batch num_envs × num_steps = {batch}; use a divisor such as {}",
                     self.minibatches,
@@ -128,47 +132,179 @@ impl PpoConfig {
                 ),
             );
         }
-        if !(self.learning_rate > 0.0 && self.learning_rate.is_finite()) {
-            return bad(
-                "learning_rate",
-                format!("{} must be a positive number", self.learning_rate),
-            );
-        }
-        if !(self.adam_eps > 0.0 && self.adam_eps.is_finite()) {
-            return bad(
-                "adam_eps",
-                format!("{} must be a positive number", self.adam_eps),
-            );
-        }
-        if !(self.clip_coef > 0.0 && self.clip_coef.is_finite()) {
-            return bad(
-                "clip_coef",
-                format!("{} must be a positive number", self.clip_coef),
-            );
-        }
-        if !(self.max_grad_norm > 0.0 && self.max_grad_norm.is_finite()) {
-            return bad(
-                "max_grad_norm",
-                format!("{} must be a positive number", self.max_grad_norm),
-            );
+        for (field, v) in [
+            (PpoField::LearningRate, self.learning_rate),
+            (PpoField::AdamEps, self.adam_eps),
+            (PpoField::ClipCoef, f64::from(self.clip_coef)),
+            (PpoField::MaxGradNorm, f64::from(self.max_grad_norm)),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return bad(field, format!("{v} must be a positive number"));
+            }
         }
         if !(0.0..=1.0).contains(&self.gae_lambda) {
             return bad(
-                "gae_lambda",
+                PpoField::GaeLambda,
                 format!("{} must lie in [0, 1]", self.gae_lambda),
             );
         }
-        for (field, v) in [("vf_coef", self.vf_coef), ("ent_coef", self.ent_coef)] {
+        for (field, v) in [
+            (PpoField::VfCoef, self.vf_coef),
+            (PpoField::EntCoef, self.ent_coef),
+        ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return bad(field, format!("{v} must be a non-negative number"));
             }
         }
-        if self.reward_scaling.enabled {
-            let r = &self.reward_scaling;
-            hra_core::RewardScaler::new(1, r.gamma, r.clip, r.epsilon)
-                .map_err(|e| PpoError::Config(format!("ppo.reward_scaling: {e}")))?;
-        }
         Ok(())
+    }
+
+    /// The reward scaler of this config for `num_envs` envs (`None` when disabled).
+    pub(crate) fn reward_scaler(&self) -> Result<Option<hra_core::RewardScaler>, ConfigError> {
+        if !self.reward_scaling.enabled {
+            return Ok(None);
+        }
+        let r = &self.reward_scaling;
+        hra_core::RewardScaler::new(self.num_envs, r.gamma, r.clip, r.epsilon)
+            .map(Some)
+            .map_err(|e| {
+                let problem = match e {
+                    CoreError::GammaOutOfRange { value, .. } => {
+                        format!("gamma = {value}: must lie in [0, 1) (author: 0.99)")
+                    }
+                    other => other.to_string(),
+                };
+                ConfigError::ppo(PpoField::RewardScaling, problem)
+            })
+    }
+}
+
+/// A field of [`PpoConfig`], as errors name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PpoField {
+    /// [`PpoConfig::num_envs`].
+    NumEnvs,
+    /// [`PpoConfig::num_steps`].
+    NumSteps,
+    /// [`PpoConfig::epochs`].
+    Epochs,
+    /// [`PpoConfig::minibatches`].
+    Minibatches,
+    /// [`PpoConfig::learning_rate`].
+    LearningRate,
+    /// [`PpoConfig::adam_eps`].
+    AdamEps,
+    /// [`PpoConfig::clip_coef`].
+    ClipCoef,
+    /// [`PpoConfig::max_grad_norm`].
+    MaxGradNorm,
+    /// [`PpoConfig::gae_lambda`].
+    GaeLambda,
+    /// [`PpoConfig::vf_coef`].
+    VfCoef,
+    /// [`PpoConfig::ent_coef`].
+    EntCoef,
+    /// [`PpoConfig::reward_scaling`].
+    RewardScaling,
+}
+
+impl PpoField {
+    /// The field's name (as in [`PpoConfig`]'s serde form).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::NumEnvs => "num_envs",
+            Self::NumSteps => "num_steps",
+            Self::Epochs => "epochs",
+            Self::Minibatches => "minibatches",
+            Self::LearningRate => "learning_rate",
+            Self::AdamEps => "adam_eps",
+            Self::ClipCoef => "clip_coef",
+            Self::MaxGradNorm => "max_grad_norm",
+            Self::GaeLambda => "gae_lambda",
+            Self::VfCoef => "vf_coef",
+            Self::EntCoef => "ent_coef",
+            Self::RewardScaling => "reward_scaling",
+        }
+    }
+}
+
+/// A field of [`AdvantageConfig`], as errors name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AdvantageField {
+    /// [`AdvantageConfig::gammas`].
+    Gammas,
+    /// [`HypConfig::k`] (under [`AdvantageConfig::hyp`]).
+    HypK,
+}
+
+impl AdvantageField {
+    /// The field's path inside [`AdvantageConfig`] (serde form).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gammas => "gammas",
+            Self::HypK => "hyp.k",
+        }
+    }
+}
+
+/// A field of [`crate::TrainerConfig`], as errors name it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrainerField {
+    /// [`crate::TrainerConfig::total_steps`].
+    TotalSteps,
+    /// [`crate::TrainerConfig::episode_window`].
+    EpisodeWindow,
+    /// A field of [`crate::TrainerConfig::ppo`].
+    Ppo(PpoField),
+    /// A field of [`crate::TrainerConfig::advantage`].
+    Advantage(AdvantageField),
+    /// A field of [`crate::TrainerConfig::net`].
+    Net(hra_nets::NetField),
+}
+
+impl std::fmt::Display for TrainerField {
+    /// The Rust path inside [`crate::TrainerConfig`], e.g. `ppo.minibatches`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::TotalSteps => f.write_str("total_steps"),
+            Self::EpisodeWindow => f.write_str("episode_window"),
+            Self::Ppo(p) => write!(f, "ppo.{}", p.name()),
+            Self::Advantage(a) => write!(f, "advantage.{}", a.name()),
+            Self::Net(n) => write!(f, "net.{}", n.name()),
+        }
+    }
+}
+
+/// An invalid [`crate::TrainerConfig`]: the field (by type), what is wrong, and the fix.
+#[derive(Debug, Clone, Error, PartialEq)]
+#[error("{field}: {problem}")]
+pub struct ConfigError {
+    /// The offending field.
+    pub field: TrainerField,
+    /// What is wrong and how to fix it (without the field's name).
+    pub problem: String,
+}
+
+impl ConfigError {
+    pub(crate) fn new(field: TrainerField, problem: impl Into<String>) -> Self {
+        Self {
+            field,
+            problem: problem.into(),
+        }
+    }
+
+    fn ppo(field: PpoField, problem: impl Into<String>) -> Self {
+        Self::new(TrainerField::Ppo(field), problem)
+    }
+
+    fn advantage(field: AdvantageField, problem: impl Into<String>) -> Self {
+        Self::new(TrainerField::Advantage(field), problem)
+    }
+}
+
+impl From<hra_nets::NetError> for ConfigError {
+    fn from(e: hra_nets::NetError) -> Self {
+        Self::new(TrainerField::Net(e.field), e.problem)
     }
 }
 
@@ -186,6 +322,28 @@ pub enum AdvantageMode {
     MultiHorizonAux,
 }
 
+/// The serde form of hra-core's [`GammaReading`] (hra-core has no dependencies):
+/// `"head-discounts"` or `"abscissae"`. Use as `#[serde(with = "GammaReadingDef")]`.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "GammaReading", rename_all = "kebab-case")]
+pub enum GammaReadingDef {
+    /// Reading B.
+    HeadDiscounts,
+    /// Reading A.
+    Abscissae,
+}
+
+/// The serde form of hra-core's [`RiemannRule`]: `"lower"` or `"upper"`. Use as
+/// `#[serde(with = "RiemannRuleDef")]`.
+#[derive(Serialize, Deserialize)]
+#[serde(remote = "RiemannRule", rename_all = "kebab-case")]
+pub enum RiemannRuleDef {
+    /// Lower sum.
+    Lower,
+    /// Upper sum.
+    Upper,
+}
+
 /// HRA-Hyp options (hra-core `Hyperbolic`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -193,9 +351,11 @@ pub struct HypConfig {
     /// Hyperbolic exponent k (paper: 0.1 for PPO).
     pub k: f64,
     /// `"head-discounts"` (reading B, default) or `"abscissae"` (reading A), §4.3.
-    pub gammas_are: String,
+    #[serde(with = "GammaReadingDef")]
+    pub gammas_are: GammaReading,
     /// `"lower"` (Fedus' default) or `"upper"` Riemann sum.
-    pub riemann: String,
+    #[serde(with = "RiemannRuleDef")]
+    pub riemann: RiemannRule,
     /// Divide the weights by their sum (off: the paper and Fedus keep the raw sum).
     pub normalize: bool,
 }
@@ -205,8 +365,8 @@ impl Default for HypConfig {
     fn default() -> Self {
         Self {
             k: 0.1,
-            gammas_are: "head-discounts".into(),
-            riemann: "lower".into(),
+            gammas_are: GammaReading::HeadDiscounts,
+            riemann: RiemannRule::Lower,
             normalize: false,
         }
     }
@@ -237,56 +397,54 @@ impl Default for AdvantageConfig {
 
 impl AdvantageConfig {
     /// The hra-core combiner of this mode.
-    pub fn combiner(&self) -> Result<Combiner, PpoError> {
-        Ok(match self.mode {
-            AdvantageMode::Ppo => {
-                if self.gammas.len() != 1 {
-                    return Err(PpoError::Config(format!(
-                        "advantage.gammas: mode `ppo` trains one head and needs exactly one discount (e.g. [0.99]), got {}",
-                        self.gammas.len()
-                    )));
-                }
-                Combiner::Single(0)
-            }
+    pub fn combiner(&self) -> Combiner {
+        match self.mode {
+            AdvantageMode::Ppo => Combiner::Single(0),
             AdvantageMode::HraAvg => Combiner::Mean,
             AdvantageMode::MultiHorizonAux => Combiner::Largest,
-            AdvantageMode::HraHyp => {
-                let gammas_are = match self.hyp.gammas_are.as_str() {
-                    "head-discounts" => GammaReading::HeadDiscounts,
-                    "abscissae" => GammaReading::Abscissae,
-                    other => {
-                        return Err(PpoError::Config(format!(
-                            "advantage.hyp.gammas_are: `{other}` is not \"head-discounts\" or \"abscissae\""
-                        )));
-                    }
-                };
-                let riemann = match self.hyp.riemann.as_str() {
-                    "lower" => RiemannRule::Lower,
-                    "upper" => RiemannRule::Upper,
-                    other => {
-                        return Err(PpoError::Config(format!(
-                            "advantage.hyp.riemann: `{other}` is not \"lower\" or \"upper\""
-                        )));
-                    }
-                };
-                Combiner::Hyperbolic(Hyperbolic {
-                    k: self.hyp.k,
-                    gammas_are,
-                    riemann,
-                    normalize: self.hyp.normalize,
-                })
-            }
-        })
+            AdvantageMode::HraHyp => Combiner::Hyperbolic(Hyperbolic {
+                k: self.hyp.k,
+                gammas_are: self.hyp.gammas_are,
+                riemann: self.hyp.riemann,
+                normalize: self.hyp.normalize,
+            }),
+        }
     }
 
-    /// Head discounts and weights (hra-core `resolve`); errors name `advantage.*`.
-    pub fn resolve(&self) -> Result<ResolvedHeads, PpoError> {
-        let combiner = self.combiner()?;
-        hra_core::combine::resolve(&self.gammas, &combiner).map_err(|e| match e {
-            hra_core::CoreError::ExponentOutOfRange(_) => {
-                PpoError::Config(format!("advantage.hyp.{e}"))
-            }
-            _ => PpoError::Config(format!("advantage.{e}")),
+    /// Head discounts and weights (hra-core `resolve`).
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming `advantage.gammas` or `advantage.hyp.k`.
+    pub fn resolve(&self) -> Result<ResolvedHeads, ConfigError> {
+        if self.mode == AdvantageMode::Ppo && self.gammas.len() != 1 {
+            return Err(ConfigError::advantage(
+                AdvantageField::Gammas,
+                format!(
+                    "mode `ppo` trains one head and needs exactly one discount (e.g. [0.99]), got {}",
+                    self.gammas.len()
+                ),
+            ));
+        }
+        hra_core::combine::resolve(&self.gammas, &self.combiner()).map_err(|e| match e {
+            CoreError::ExponentOutOfRange(k) => ConfigError::advantage(
+                AdvantageField::HypK,
+                format!("{k}: the hyperbolic exponent must be > 0 (paper: 0.1 for PPO)"),
+            ),
+            CoreError::EmptyGammas => ConfigError::advantage(
+                AdvantageField::Gammas,
+                "give at least one discount, e.g. [0.99]",
+            ),
+            CoreError::GammaOutOfRange { index, value } => ConfigError::advantage(
+                AdvantageField::Gammas,
+                format!("entry {index} is {value}; each discount must lie in [0, 1)"),
+            ),
+            CoreError::GammasNotAscending { index } => ConfigError::advantage(
+                AdvantageField::Gammas,
+                format!(
+                    "entry {index} is not above the one before; discounts must be strictly ascending (sort the list, drop duplicates)"
+                ),
+            ),
+            other => ConfigError::advantage(AdvantageField::Gammas, other.to_string()),
         })
     }
 }

@@ -3,7 +3,8 @@
 //! * [`losses`]: the PPO losses as pure tensor functions (TV6).
 //! * [`clip`]: global gradient-norm clipping over all parameters (Burn's is per tensor).
 //! * [`trainer`]: time-major rollout storage and the training loop in numbered phases.
-//! * [`config`]: the `ppo` and `advantage` config sections and their validation.
+//! * [`config`]: the `ppo` and `advantage` config sections and the typed [`ConfigError`];
+//!   [`TrainerConfig::resolve`] checks a config once into a [`ResolvedTrainer`].
 
 #![deny(missing_docs)]
 
@@ -12,20 +13,28 @@ pub mod config;
 pub mod losses;
 pub mod trainer;
 
-pub use config::{AdvantageConfig, AdvantageMode, HypConfig, PpoConfig, RewardScaling};
-pub use trainer::{PhaseTimes, Rollout, Trainer, TrainerConfig, UpdateMetrics};
+pub use config::{
+    AdvantageConfig, AdvantageField, AdvantageMode, ConfigError, GammaReadingDef, HypConfig,
+    PpoConfig, PpoField, RewardScaling, RiemannRuleDef, TrainerField,
+};
+pub use trainer::{PhaseTimes, ResolvedTrainer, Rollout, Trainer, TrainerConfig, UpdateMetrics};
 
 use thiserror::Error;
 
-/// Errors of trainer construction.
+/// Errors of trainer construction and training.
 #[derive(Debug, Error)]
 pub enum PpoError {
-    /// A config field is invalid; the message names it as `section.field` and says the fix.
-    #[error("{0}")]
-    Config(String),
-    /// The network does not fit the environment.
-    #[error("net: {0}")]
-    Net(#[from] hra_nets::NetError),
+    /// A config field is invalid (from [`TrainerConfig::resolve`]).
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The vector env is not the one the config was resolved against.
+    #[error("the config was resolved for {expected} envs, but the vector env has {got}")]
+    EnvMismatch {
+        /// `N × env id` of the resolved config.
+        expected: String,
+        /// `N × env id` of the vector env.
+        got: String,
+    },
     /// An environment failed (level generation gave up).
     #[error("environment: {0}")]
     Env(#[from] hra_envs::EnvError),

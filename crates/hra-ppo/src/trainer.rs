@@ -14,12 +14,13 @@ use burn::optim::ModuleOptimizer;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use hra_core::{GaeInputs, ResolvedHeads, RewardScaler};
-use hra_envs::{EpisodeStats, StepBuffers, VecEnv};
-use hra_nets::{ActorCritic, NetConfig};
+use hra_envs::{EnvSpec, EpisodeStats, StepBuffers, VecEnv};
+use hra_nets::{ActorCritic, NetConfig, ResolvedNet};
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 
+use crate::config::{ConfigError, TrainerField};
 use crate::{AdvantageConfig, PpoConfig, PpoError, clip, losses};
 
 /// Everything the trainer needs besides the environments and the device.
@@ -27,7 +28,7 @@ use crate::{AdvantageConfig, PpoConfig, PpoError, clip, losses};
 pub struct TrainerConfig {
     /// Run seed: network init, action sampling, minibatch shuffles and level seeds derive from it.
     pub seed: u64,
-    /// Environment steps to train for (rounded down to whole updates, at least one).
+    /// Environment steps to train for (rounded down to whole updates; at least one update).
     pub total_steps: u64,
     /// PPO hyper-parameters.
     pub ppo: PpoConfig,
@@ -60,8 +61,88 @@ impl Default for TrainerConfig {
     }
 }
 
+impl TrainerConfig {
+    /// Checks every field against the environment it will train on and computes what training
+    /// needs: head discounts and weights, the network's shapes, the reward scaler, the number of
+    /// updates. This is the only validation; [`Trainer::new`] takes the result as it is.
+    ///
+    /// # Errors
+    /// A [`ConfigError`] naming the field ([`TrainerField`]) and the fix.
+    pub fn resolve(self, env: &EnvSpec) -> Result<ResolvedTrainer, ConfigError> {
+        self.ppo.check()?;
+        let batch = self.ppo.batch_size() as u64;
+        if self.total_steps < batch {
+            return Err(ConfigError::new(
+                TrainerField::TotalSteps,
+                format!(
+                    "{} is less than one update (ppo.num_envs × ppo.num_steps = {batch})",
+                    self.total_steps
+                ),
+            ));
+        }
+        if self.episode_window == 0 {
+            return Err(ConfigError::new(
+                TrainerField::EpisodeWindow,
+                "must be at least 1 (e.g. 100 episodes)",
+            ));
+        }
+        let heads = self.advantage.resolve()?;
+        let net = self
+            .net
+            .resolve(env.obs_shape, env.num_actions, heads.head_gammas.len())?;
+        let scaler = self.ppo.reward_scaler()?;
+        Ok(ResolvedTrainer {
+            total_updates: (self.total_steps / batch) as usize,
+            config: self,
+            env: env.clone(),
+            heads,
+            net,
+            scaler,
+        })
+    }
+}
+
+/// A [`TrainerConfig`] that passed [`TrainerConfig::resolve`], with what resolution computed.
+#[derive(Debug, Clone)]
+pub struct ResolvedTrainer {
+    config: TrainerConfig,
+    env: EnvSpec,
+    heads: ResolvedHeads,
+    net: ResolvedNet,
+    /// The fresh reward scaler (`None` when reward scaling is off).
+    scaler: Option<RewardScaler>,
+    total_updates: usize,
+}
+
+impl ResolvedTrainer {
+    /// The config as given.
+    pub fn config(&self) -> &TrainerConfig {
+        &self.config
+    }
+
+    /// The environment it was resolved against.
+    pub fn env(&self) -> &EnvSpec {
+        &self.env
+    }
+
+    /// Learned head discounts and combiner weights.
+    pub fn heads(&self) -> &ResolvedHeads {
+        &self.heads
+    }
+
+    /// The network's config and shapes.
+    pub fn net(&self) -> &ResolvedNet {
+        &self.net
+    }
+
+    /// Number of updates the run makes: `total_steps / (N·T)`, rounded down.
+    pub fn total_updates(&self) -> usize {
+        self.total_updates
+    }
+}
+
 /// Wall-clock seconds spent in each phase of an update (or, added up, of a run).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct PhaseTimes {
     /// Stepping environments (incl. reward scaling).
     pub env_s: f64,
@@ -82,8 +163,10 @@ impl AddAssign for PhaseTimes {
     }
 }
 
-/// One row of `metrics.csv`: what one update measured.
-#[derive(Debug, Clone, PartialEq)]
+/// One row of `metrics.csv`: what one update measured. The serde form is the CSV's columns, in
+/// field order: per-head vectors become `value_loss_h0, value_loss_h1, …`, the phase times
+/// their own columns (`env_s`, …), a `None` an empty cell.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct UpdateMetrics {
     /// 1-based update index.
     pub update: usize,
@@ -104,8 +187,10 @@ pub struct UpdateMetrics {
     /// Mean entropy.
     pub entropy: f64,
     /// Per-head value loss `[H]` (same order as the head discounts).
+    #[serde(rename = "value_loss_h")]
     pub value_loss_per_head: Vec<f64>,
     /// Per-head explained variance of the rollout's values against their λ-returns `[H]`.
+    #[serde(rename = "explained_variance_h")]
     pub explained_variance: Vec<f64>,
     /// CleanRL's `approx_kl` estimator, averaged over minibatches.
     pub approx_kl: f64,
@@ -209,7 +294,9 @@ impl Rollout {
 ///     ..TrainerConfig::default()
 /// };
 /// let envs = VecEnvConfig::new("MiniGrid-MultiRoom-N2-S4-v0", ObsMode::Symbolic, 4, cfg.seed);
-/// let mut trainer = Trainer::new(cfg, VecEnv::new(&envs)?, Device::flex())?;
+/// let venv = VecEnv::new(&envs)?;
+/// let resolved = cfg.resolve(venv.spec())?; // the one validation: heads, net shapes, scaler
+/// let mut trainer = Trainer::new(resolved, venv, Device::flex())?;
 /// let m = trainer.update()?; // collect 64 steps, per-head GAE, combine, PPO epochs
 /// assert_eq!(m.global_step, 64);
 /// assert_eq!(m.value_loss_per_head.len(), 5);
@@ -219,8 +306,6 @@ impl Rollout {
 pub struct Trainer {
     cfg: TrainerConfig,
     heads: ResolvedHeads,
-    gammas: Vec<f64>,
-    weights: Vec<f32>,
     obs_len: usize,
     num_actions: usize,
     device: Device,
@@ -288,51 +373,40 @@ fn sample(
 }
 
 impl Trainer {
-    /// Validates the config, resolves the heads and builds the network on `device.autodiff()`.
-    /// `venv` (already reset, with its level sampler and seed) supplies the environments.
+    /// Builds the network on `device.autodiff()` from a resolved config; `venv` (already reset,
+    /// with its level sampler and seed) supplies the environments.
     ///
     /// # Errors
-    /// [`PpoError::Config`] naming the bad field; [`PpoError::Net`] if the net does not fit the
-    /// observation; [`PpoError::Config`] if the number of envs differs from `ppo.num_envs`.
-    pub fn new(cfg: TrainerConfig, venv: VecEnv, device: Device) -> Result<Self, PpoError> {
-        cfg.ppo.validate()?;
-        if venv.num_envs() != cfg.ppo.num_envs {
-            return Err(PpoError::Config(format!(
-                "ppo.num_envs = {} but the vector env has {} envs",
-                cfg.ppo.num_envs,
-                venv.num_envs()
-            )));
+    /// [`PpoError::EnvMismatch`] if `venv` is not the environment the config was resolved
+    /// against or has another number of envs than `ppo.num_envs`.
+    pub fn new(resolved: ResolvedTrainer, venv: VecEnv, device: Device) -> Result<Self, PpoError> {
+        let ResolvedTrainer {
+            config: cfg,
+            env,
+            heads,
+            net,
+            scaler,
+            total_updates,
+        } = resolved;
+        if venv.num_envs() != cfg.ppo.num_envs || venv.spec() != &env {
+            return Err(PpoError::EnvMismatch {
+                expected: format!("{} × {}", cfg.ppo.num_envs, env.id),
+                got: format!("{} × {}", venv.num_envs(), venv.spec().id),
+            });
         }
-        let heads = cfg.advantage.resolve()?;
-        let gammas = heads.head_gammas.as_slice().to_vec();
-        let weights = heads.weights_f32();
-        let h = gammas.len();
-        let spec = venv.spec().clone();
-        let hwc = spec.obs_shape;
-        let obs_len = spec.obs_len();
+        let h = heads.head_gammas.len();
+        let obs_len = env.obs_len();
         let train_device = device.clone().autodiff();
-        let model = ActorCritic::new(&cfg.net, hwc, spec.num_actions, h, cfg.seed, &train_device)?;
+        let model = net.init(cfg.seed, &train_device);
         let optim = AdamConfig::new()
             .with_epsilon(cfg.ppo.adam_eps as f32)
             .init();
-        let scaler = if cfg.ppo.reward_scaling.enabled {
-            let r = &cfg.ppo.reward_scaling;
-            Some(
-                RewardScaler::new(cfg.ppo.num_envs, r.gamma, r.clip, r.epsilon)
-                    .map_err(|e| PpoError::Config(format!("ppo.reward_scaling: {e}")))?,
-            )
-        } else {
-            None
-        };
         let (t, n) = (cfg.ppo.num_steps, cfg.ppo.num_envs);
         let step = StepBuffers::new(&venv);
-        let total_updates = ((cfg.total_steps / cfg.ppo.batch_size() as u64) as usize).max(1);
         Ok(Self {
             heads,
-            gammas,
-            weights,
             obs_len,
-            num_actions: spec.num_actions,
+            num_actions: env.num_actions,
             device,
             train_device,
             model: Some(model),
@@ -355,7 +429,16 @@ impl Trainer {
         })
     }
 
-    /// Number of updates the run will make (`total_steps / (N·T)`, at least 1).
+    /// [`TrainerConfig::resolve`] against `venv`'s spec, then [`Trainer::new`].
+    ///
+    /// # Errors
+    /// [`PpoError::Config`] naming the bad field; see [`Trainer::new`] for the rest.
+    pub fn from_config(cfg: TrainerConfig, venv: VecEnv, device: Device) -> Result<Self, PpoError> {
+        let resolved = cfg.resolve(venv.spec())?;
+        Self::new(resolved, venv, device)
+    }
+
+    /// Number of updates the run will make (`total_steps / (N·T)`).
     pub fn total_updates(&self) -> usize {
         self.total_updates
     }
@@ -400,7 +483,7 @@ impl Trainer {
     /// An environment's level generator gave up ([`PpoError::Env`]).
     pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
         let (t_len, n) = (self.cfg.ppo.num_steps, self.cfg.ppo.num_envs);
-        let h = self.gammas.len();
+        let h = self.heads.head_gammas.len();
         let obs_len = self.obs_len;
         let (mut env_s, mut inference_s) = (0.0, 0.0);
 
@@ -479,7 +562,7 @@ impl Trainer {
         let clock = Instant::now();
         let inputs = GaeInputs {
             num_envs: n,
-            gammas: &self.gammas,
+            gammas: self.heads.head_gammas.as_slice(),
             lambda: f64::from(self.cfg.ppo.gae_lambda),
             rewards: &self.buf.rewards,
             terminated: &self.buf.terminated,
@@ -498,7 +581,7 @@ impl Trainer {
         );
         hra_core::combine::combine(
             &self.buf.head_advantages,
-            &self.weights,
+            &self.heads.weights_f32(),
             &mut self.buf.combined,
         );
         self.buf

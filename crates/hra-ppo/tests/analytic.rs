@@ -119,7 +119,7 @@ fn check_constant_critic(period: u32, truncate: bool, bootstrap: bool) {
     let gammas = vec![0.5, 0.9];
     let mut p = ppo(n, t_len);
     p.bootstrap_truncation = bootstrap;
-    let mut trainer = Trainer::new(
+    let mut trainer = Trainer::from_config(
         config(gammas.clone(), p),
         venv(n, period, truncate, 1),
         Device::flex(),
@@ -189,7 +189,7 @@ fn truncation_is_termination_by_default_and_bootstraps_when_asked() {
 fn standardisation_happens_once_over_the_whole_rollout() {
     let mut p = ppo(2, 8);
     p.norm_adv = true;
-    let mut trainer = Trainer::new(
+    let mut trainer = Trainer::from_config(
         config(vec![0.5, 0.9], p),
         venv(2, 3, false, 1),
         Device::flex(),
@@ -214,7 +214,7 @@ fn reward_one_forever_drives_each_head_to_its_horizon() {
     p.learning_rate = 0.01;
     p.epochs = 4;
     p.minibatches = 4;
-    let mut trainer = Trainer::new(
+    let mut trainer = Trainer::from_config(
         config(vec![0.5, 0.8], p),
         venv(4, 0, false, 1),
         Device::flex(),
@@ -233,7 +233,7 @@ fn run_metrics(seed: u64, device: Device) -> Vec<UpdateMetrics> {
     cfg.seed = seed;
     cfg.ppo.norm_adv = true;
     cfg.ppo.reward_scaling.enabled = true;
-    let mut trainer = Trainer::new(cfg, venv(3, 4, false, seed), device).expect("trainer");
+    let mut trainer = Trainer::from_config(cfg, venv(3, 4, false, seed), device).expect("trainer");
     (0..3).map(|_| trainer.update().expect("update")).collect()
 }
 

@@ -112,7 +112,7 @@ fn trainer(bootstrap_truncation: bool, gammas: Vec<f64>) -> Trainer {
         },
         episode_window: 10,
     };
-    Trainer::new(cfg, vec_env(), Device::flex()).expect("trainer")
+    Trainer::from_config(cfg, vec_env(), Device::flex()).expect("trainer")
 }
 
 /// What the rollout must hold, from the env's rules alone: the observation the policy acted on

@@ -84,6 +84,26 @@ impl Default for CrafterConfig {
     }
 }
 
+fn spec_of(id: &str, obs: ObsMode, max_steps: u32) -> EnvSpec {
+    let obs_shape = match obs {
+        ObsMode::Rgb => [render::OBS_SIZE, render::OBS_SIZE, 3],
+        ObsMode::Symbolic => render::SYMBOLIC_SHAPE,
+    };
+    EnvSpec {
+        id: id.to_string(),
+        num_actions: Action::COUNT,
+        obs_shape,
+        max_episode_steps: max_steps,
+    }
+}
+
+/// The spec of the registered env `id` (with the default step limit) observing in `obs`,
+/// without generating a world.
+pub fn spec(id: &str, obs: ObsMode) -> Option<EnvSpec> {
+    IDS.contains(&id)
+        .then(|| spec_of(id, obs, CrafterConfig::default().max_steps))
+}
+
 /// The Crafter environment: a [`World`] plus the episode's reward and termination bookkeeping.
 #[derive(Debug, Clone)]
 pub struct Crafter {
@@ -105,17 +125,8 @@ impl Crafter {
         } else {
             CRAFTER_NO_REWARD_ID
         };
-        let obs_shape = match config.obs {
-            ObsMode::Rgb => [render::OBS_SIZE, render::OBS_SIZE, 3],
-            ObsMode::Symbolic => render::SYMBOLIC_SHAPE,
-        };
         let mut env = Self {
-            spec: EnvSpec {
-                id: id.to_string(),
-                num_actions: Action::COUNT,
-                obs_shape,
-                max_episode_steps: config.max_steps,
-            },
+            spec: spec_of(id, config.obs, config.max_steps),
             config,
             world: World::blank(0, Material::Grass),
             unlocked: [false; rules::ACHIEVEMENT_COUNT],

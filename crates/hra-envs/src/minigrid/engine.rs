@@ -57,6 +57,20 @@ impl fmt::Debug for MiniGrid {
     }
 }
 
+/// The spec of a MiniGrid env of `layout` observing in `obs_mode` (built without an env).
+pub(super) fn spec_of(id: &str, layout: &dyn Layout, obs_mode: ObsMode) -> EnvSpec {
+    let obs_shape = match obs_mode {
+        ObsMode::Symbolic => [VIEW, VIEW, 3],
+        ObsMode::Rgb => [VIEW * TILE, VIEW * TILE, 3],
+    };
+    EnvSpec {
+        id: id.to_string(),
+        num_actions: Action::ALL.len(),
+        obs_shape,
+        max_episode_steps: layout.max_steps(),
+    }
+}
+
 impl MiniGrid {
     /// The registered env `id` (see [`super::IDS`]), reset to seed 0.
     pub fn new(id: &str, obs_mode: ObsMode) -> Result<Self, EnvError> {
@@ -79,16 +93,7 @@ impl MiniGrid {
                 "layout of `{id}` has size {w}x{h}"
             )));
         }
-        let obs_shape = match obs_mode {
-            ObsMode::Symbolic => [VIEW, VIEW, 3],
-            ObsMode::Rgb => [VIEW * TILE, VIEW * TILE, 3],
-        };
-        let spec = EnvSpec {
-            id: id.to_string(),
-            num_actions: Action::ALL.len(),
-            obs_shape,
-            max_episode_steps: layout.max_steps(),
-        };
+        let spec = spec_of(id, layout.as_ref(), obs_mode);
         let grid = Grid::new(w, h);
         let stride = grid.stride();
         let mut offsets = [[0i32; VIEW_CELLS]; 4];

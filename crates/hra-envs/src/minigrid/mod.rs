@@ -81,6 +81,11 @@ pub const IDS: &[&str] = &[
     "MiniGrid-FourRooms-v0",
 ];
 
+/// The spec of the registered env `id` observing in `obs`, without building the env.
+pub fn spec(id: &str, obs: crate::ObsMode) -> Option<crate::EnvSpec> {
+    layout(id).map(|l| engine::spec_of(id, l.as_ref(), obs))
+}
+
 /// The layout registered under `id` (minigrid.md §1).
 pub fn layout(id: &str) -> Option<std::sync::Arc<dyn Layout>> {
     use std::sync::Arc;
