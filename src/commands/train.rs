@@ -41,7 +41,7 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// `metrics.csv`: one row per update, the columns of [`UpdateMetrics`]'s serde form
-/// ([`flat_record`](crate::flat_record)), flushed after every row.
+/// ([`flat_record`]), flushed after every row.
 struct MetricsCsv {
     writer: csv::Writer<File>,
     columns: Option<Vec<String>>,
