@@ -31,6 +31,8 @@ use crate::backend::Backend;
 pub struct RunConfig {
     /// Run name (prefix of the default run directory).
     pub name: String,
+    /// What the run is for: which levels it trains on and why.
+    pub description: String,
     /// Run seed (network init, sampling, shuffles, level draws).
     pub seed: u64,
     /// Environment steps (rounded down to whole updates of `num_envs × num_steps`).
@@ -50,6 +52,32 @@ pub struct RunConfig {
     pub ppo: PpoConfig,
     /// Logging.
     pub log: LogConfig,
+    /// Periodic evaluation on train and held-out test levels (`eval.csv`).
+    pub eval: EvalConfig,
+    /// Periodic checkpoints (`checkpoints/`), for `--resume` and `hra eval`.
+    pub checkpoint: CheckpointConfig,
+}
+
+/// The `eval` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EvalConfig {
+    /// Evaluate every this many updates and after the last one (0 = never).
+    pub interval: usize,
+    /// Episodes per split (train levels, test levels) and evaluation.
+    pub episodes: usize,
+    /// Act greedily (most likely action) instead of sampling as in training (the author samples).
+    pub greedy: bool,
+}
+
+/// The `checkpoint` section.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointConfig {
+    /// Write a checkpoint every this many updates (0 = only the final one).
+    pub interval: usize,
+    /// Keep the newest this many checkpoints (0 = keep all).
+    pub keep: usize,
 }
 
 /// The `env` section.
@@ -135,6 +163,36 @@ pub fn apply_set(root: &mut Value, set: &str) -> Result<()> {
     Ok(())
 }
 
+/// The dotted paths at which two config values differ (leaves only), e.g. `ppo.learning_rate`.
+pub fn differing_paths(a: &Value, b: &Value) -> Vec<String> {
+    fn walk(a: &Value, b: &Value, at: &str, out: &mut Vec<String>) {
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                for (k, va) in x {
+                    let here = if at.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{at}.{k}")
+                    };
+                    match y.get(k) {
+                        Some(vb) => walk(va, vb, &here, out),
+                        None => out.push(here),
+                    }
+                }
+            }
+            _ if a != b => out.push(if at.is_empty() {
+                "(root)".into()
+            } else {
+                at.into()
+            }),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk(a, b, "", &mut out);
+    out
+}
+
 /// Deserialises a config value; unknown fields and wrong types name their path.
 pub fn from_value(value: Value, origin: &str) -> Result<RunConfig> {
     serde_path_to_error::deserialize(value).map_err(|e| {
@@ -205,6 +263,11 @@ impl RunConfig {
     /// An [`InputError`] naming the field by its JSON path and the fix.
     pub fn resolve(self) -> Result<ResolvedRun> {
         crate::backend::check(self.backend).map_err(InputError::new)?;
+        if self.eval.interval > 0 && self.eval.episodes == 0 {
+            return Err(InputError::new(
+                "eval.episodes: must be at least 1 when eval.interval > 0 (e.g. 64), or set eval.interval = 0",
+            ));
+        }
         let spec = hra_envs::spec(&self.env.id, self.env.obs)
             .map_err(|e| InputError::new(format!("env.id: {e}")))?;
         let mut vec_env =
@@ -298,6 +361,16 @@ mod tests {
             advantage: AdvantageConfig::default(),
             ppo: PpoConfig::default(),
             log: LogConfig { episode_window: 1 },
+            description: String::new(),
+            eval: EvalConfig {
+                interval: 0,
+                episodes: 1,
+                greedy: false,
+            },
+            checkpoint: CheckpointConfig {
+                interval: 0,
+                keep: 0,
+            },
         })
         .expect("serialises");
         let mut fields = vec![TrainerField::TotalSteps, TrainerField::EpisodeWindow];

@@ -23,3 +23,16 @@ impl fmt::Display for InputError {
 }
 
 impl std::error::Error for InputError {}
+
+/// Training stopped itself (a non-finite loss, gradient norm or parameter): `main` exits with
+/// code 3. The message names the update and the term.
+#[derive(Debug)]
+pub struct TrainingStopped(pub String);
+
+impl fmt::Display for TrainingStopped {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for TrainingStopped {}

@@ -1,10 +1,12 @@
 //! `hra`: the command-line front end of the workspace (config resolution, backend dispatch, run IO).
 //!
 //! Each subcommand lives in its own module under `commands/`. Errors are `anyhow` with context; an
-//! [`InputError`] (bad config, file, argument, trace) exits with code 2, any other failure with 1.
+//! [`InputError`] (bad config, file, argument, trace, checkpoint) exits with code 2, a
+//! [`TrainingStopped`] (non-finite training) with 3, any other failure with 1.
 
 mod allocator;
 mod backend;
+mod checkpoint;
 mod commands;
 mod config;
 mod flat_record;
@@ -14,7 +16,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-pub use input_error::InputError;
+pub use input_error::{InputError, TrainingStopped};
 
 #[derive(Parser)]
 #[command(
@@ -51,6 +53,8 @@ fn main() -> ExitCode {
             eprintln!("error: {err:#}");
             if err.downcast_ref::<InputError>().is_some() {
                 ExitCode::from(2)
+            } else if err.downcast_ref::<TrainingStopped>().is_some() {
+                ExitCode::from(3)
             } else {
                 ExitCode::from(1)
             }

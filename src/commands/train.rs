@@ -9,18 +9,19 @@ use std::process::ExitCode;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result};
-use hra_ppo::{PhaseTimes, Trainer, UpdateMetrics};
+use hra_ppo::{Checkpoint, PhaseTimes, PpoError, Trainer, UpdateMetrics};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::config::{self, ResolvedRun, RunConfig};
-use crate::{InputError, flat_record};
+use crate::{InputError, TrainingStopped, checkpoint, flat_record};
 
 /// Arguments of `hra train`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Run config (JSON), e.g. configs/minigrid-multiroom.json.
-    pub config: PathBuf,
+    /// Run config (JSON), e.g. configs/minigrid-multiroom.json (not with --resume).
+    #[arg(required_unless_present = "resume")]
+    pub config: Option<PathBuf>,
     /// Override a field: --set ppo.learning_rate=3e-4 --set advantage.mode=hra-hyp (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
     pub sets: Vec<String>,
@@ -30,6 +31,12 @@ pub struct Args {
     /// Resolve and check the config, print it, and exit without training.
     #[arg(long)]
     pub check: bool,
+    /// Continue the run in RUN_DIR from its latest good checkpoint.
+    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "out", "check"])]
+    pub resume: Option<PathBuf>,
+    /// With --resume: accept --set changes to the saved config.
+    #[arg(long, requires = "resume")]
+    pub force: bool,
 }
 
 /// Writes `bytes` to `path` crash-safely: a temp file in the same directory, then rename.
@@ -40,24 +47,35 @@ fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
-/// `metrics.csv`: one row per update, the columns of [`UpdateMetrics`]'s serde form
-/// ([`flat_record`]), flushed after every row.
-struct MetricsCsv {
+/// A CSV file written one `#[derive(Serialize)]` row at a time ([`flat_record`]), flushed
+/// after every row; appended to if it exists (a resumed run), with the header written once.
+struct CsvFile {
     writer: csv::Writer<File>,
     columns: Option<Vec<String>>,
+    name: String,
 }
 
-impl MetricsCsv {
-    fn create(path: &Path) -> Result<Self> {
-        let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+impl CsvFile {
+    fn open(path: &Path) -> Result<Self> {
+        let existing = fs::read_to_string(path).ok();
+        let columns = existing
+            .as_deref()
+            .and_then(|t| t.lines().next())
+            .map(|h| h.split(',').map(String::from).collect::<Vec<_>>());
+        let file = fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .with_context(|| format!("opening {}", path.display()))?;
         Ok(Self {
             writer: csv::Writer::from_writer(file),
-            columns: None,
+            columns,
+            name: path.display().to_string(),
         })
     }
 
-    fn write(&mut self, m: &UpdateMetrics) -> Result<()> {
-        let row = flat_record::flatten(m).context("metrics.csv")?;
+    fn write<T: serde::Serialize>(&mut self, row: &T) -> Result<()> {
+        let row = flat_record::flatten(row).with_context(|| self.name.clone())?;
         match &self.columns {
             None => {
                 self.writer.write_record(&row.names)?;
@@ -65,11 +83,59 @@ impl MetricsCsv {
             }
             Some(columns) => anyhow::ensure!(
                 *columns == row.names,
-                "metrics.csv: the columns changed between updates"
+                "{}: the columns differ from the file's header",
+                self.name
             ),
         }
         self.writer.write_record(&row.cells)?;
-        self.writer.flush().context("flushing metrics.csv")
+        self.writer
+            .flush()
+            .with_context(|| format!("flushing {}", self.name))
+    }
+}
+
+/// Which levels an evaluation played.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+enum Split {
+    /// The run's training levels.
+    Train = 0,
+    /// Levels disjoint from them.
+    Test = 1,
+}
+
+/// One row of `eval.csv`: one evaluation of one split.
+#[derive(Debug, serde::Serialize)]
+struct EvalRow {
+    update: usize,
+    global_step: u64,
+    split: Split,
+    episodes: usize,
+    return_mean: f64,
+    return_std: f64,
+    success_rate: f64,
+    length_mean: f64,
+}
+
+impl EvalRow {
+    fn new(m: &UpdateMetrics, split: Split, episodes: &[hra_envs::EpisodeStats]) -> Self {
+        let k = episodes.len().max(1) as f64;
+        let return_mean = episodes.iter().map(|e| e.episode_return).sum::<f64>() / k;
+        let var = episodes
+            .iter()
+            .map(|e| (e.episode_return - return_mean).powi(2))
+            .sum::<f64>()
+            / k;
+        Self {
+            update: m.update,
+            global_step: m.global_step,
+            split,
+            episodes: episodes.len(),
+            return_mean,
+            return_std: var.sqrt(),
+            success_rate: episodes.iter().filter(|e| e.success()).count() as f64 / k,
+            length_mean: episodes.iter().map(|e| f64::from(e.length)).sum::<f64>() / k,
+        }
     }
 }
 
@@ -80,8 +146,15 @@ fn shown_return(r: Option<f64>) -> String {
 
 /// Runs `hra train`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let origin = args.config.display().to_string();
-    let value = config::load_value(&args.config, &args.sets)?;
+    if let Some(run_dir) = &args.resume {
+        return resume(run_dir, &args.sets, args.force);
+    }
+    let path = args
+        .config
+        .as_deref()
+        .context("a config file is required")?;
+    let origin = path.display().to_string();
+    let value = config::load_value(path, &args.sets)?;
     let cfg: RunConfig = config::from_value(value, &origin)?;
     let resolved = cfg.resolve()?;
     let resolved_json = serde_json::to_string_pretty(&resolved.record())
@@ -120,12 +193,118 @@ pub fn run(args: Args) -> Result<ExitCode> {
         .num_threads(cfg.threads)
         .build()
         .context("configuring the compute thread pool")?;
-    pool.install(|| train_in_pool(resolved, &run_dir))
+    pool.install(|| train_in_pool(resolved, &run_dir, None))
+}
+
+/// `hra train --resume RUN_DIR`: the saved run (with `--set` changes only under `--force`) from
+/// its newest checkpoint that reads back.
+fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
+    let record_path = run_dir.join("config.json");
+    let text = fs::read_to_string(&record_path).map_err(|e| {
+        InputError::new(format!(
+            "--resume {}: no run here ({}: {e})",
+            run_dir.display(),
+            record_path.display()
+        ))
+    })?;
+    let record: config::RunRecord = serde_json::from_str(&text).map_err(|e| {
+        InputError::new(format!("{}: not a run record: {e}", record_path.display()))
+    })?;
+    let saved = serde_json::to_value(&record.run).context("serialising the saved config")?;
+    let mut value = saved.clone();
+    for set in sets {
+        config::apply_set(&mut value, set)?;
+    }
+    let changed = config::differing_paths(&saved, &value);
+    if !changed.is_empty() && !force {
+        return Err(InputError::new(format!(
+            "--resume {}: --set changes {} of the saved run; add --force to resume with the change",
+            run_dir.display(),
+            changed.join(", ")
+        )));
+    }
+    let cfg = config::from_value(value, &record_path.display().to_string())?;
+    let resolved = cfg.resolve()?;
+    let mut now = resolved.record();
+    now.resolved
+        .hra_version
+        .clone_from(&record.resolved.hra_version);
+    if now.resolved != record.resolved && !force {
+        return Err(InputError::new(format!(
+            "--resume {}: this hra resolves the saved config differently from the hra that wrote it; add --force to resume anyway",
+            run_dir.display()
+        )));
+    }
+    let Some((checkpoint, path)) = latest_good_checkpoint(run_dir)? else {
+        return Err(InputError::new(format!(
+            "--resume {}: no readable checkpoint in {}",
+            run_dir.display(),
+            checkpoint::dir_of(run_dir).display()
+        )));
+    };
+    let total = resolved.trainer.total_updates();
+    if checkpoint.state.update >= total {
+        println!(
+            "the run in {} is finished ({total} of {total} updates)",
+            run_dir.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !changed.is_empty() {
+        let json = serde_json::to_string_pretty(&resolved.record()).context("config.json")?;
+        write_atomic(&record_path, json.as_bytes())?;
+    }
+    println!(
+        "resuming {} from {} (update {} of {total})",
+        run_dir.display(),
+        path.display(),
+        checkpoint.state.update
+    );
+    // Rows written after the checkpoint are dropped: the resumed run writes them again.
+    keep_rows(&run_dir.join("metrics.csv"), |update| {
+        update <= checkpoint.state.update
+    })?;
+    keep_rows(&run_dir.join("eval.csv"), |update| {
+        update <= checkpoint.state.update
+    })?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(resolved.config.threads)
+        .build()
+        .context("configuring the compute thread pool")?;
+    pool.install(|| train_in_pool(resolved, run_dir, Some(checkpoint)))
+}
+
+/// The newest checkpoint of `run_dir` that reads back (a damaged one is reported and skipped).
+fn latest_good_checkpoint(run_dir: &Path) -> Result<Option<(Checkpoint, PathBuf)>> {
+    for (_, path) in checkpoint::list(run_dir)? {
+        match checkpoint::read(&path) {
+            Ok(c) => return Ok(Some((c, path))),
+            Err(e) => eprintln!("skipping {}: {e:#}", path.display()),
+        }
+    }
+    Ok(None)
+}
+
+/// Rewrites the CSV at `path` (if it exists) keeping the header and the complete rows whose
+/// first column, the update, satisfies `keep`.
+fn keep_rows(path: &Path, keep: impl Fn(usize) -> bool) -> Result<()> {
+    let Ok(text) = fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let mut out = String::with_capacity(text.len());
+    for (i, line) in text.split_inclusive('\n').enumerate() {
+        let complete = line.ends_with('\n');
+        let update = line.split(',').next().and_then(|u| u.parse::<usize>().ok());
+        if complete && (i == 0 || update.is_some_and(&keep)) {
+            out.push_str(line);
+        }
+    }
+    write_atomic(path, out.as_bytes())
 }
 
 /// Steps 1-3 of `hra train` once the run directory exists: build, train with progress and
 /// `metrics.csv`, write `summary.json`.
-fn train_in_pool(run: ResolvedRun, run_dir: &Path) -> Result<ExitCode> {
+fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> Result<ExitCode> {
     let ResolvedRun {
         config: cfg,
         vec_env,
@@ -134,11 +313,17 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path) -> Result<ExitCode> {
     let heads = trainer.heads().clone();
     let device = crate::backend::device(cfg.backend).map_err(InputError::new)?;
     let venv = hra_envs::VecEnv::new(&vec_env).context("building the environments")?;
-    let mut trainer = Trainer::new(trainer, venv, device).context("building the trainer")?;
+    let mut trainer = match &from {
+        None => Trainer::new(trainer, venv, device),
+        Some(c) => Trainer::resume(trainer, venv, device, c),
+    }
+    .map_err(|e| InputError::new(format!("{e}")))?;
     let total = trainer.total_updates();
     let steps_total = (total * cfg.ppo.batch_size()) as u64;
 
-    let mut csv = MetricsCsv::create(&run_dir.join("metrics.csv"))?;
+    let mut csv = CsvFile::open(&run_dir.join("metrics.csv"))?;
+    let mut eval_csv = CsvFile::open(&run_dir.join("eval.csv"))?;
+    let train_levels = vec_env.levels;
 
     let tty = std::io::stdout().is_terminal();
     let bar = if tty {
@@ -171,9 +356,43 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path) -> Result<ExitCode> {
     let started = Instant::now();
     let mut last: Option<UpdateMetrics> = None;
     let mut times = PhaseTimes::default();
-    for _ in 0..total {
-        let m = trainer.update().context("training update")?;
+    while trainer.updates_done() < total {
+        let m = match trainer.update() {
+            Ok(m) => m,
+            Err(e @ PpoError::NonFinite { .. }) => {
+                return Err(anyhow::Error::new(TrainingStopped(format!(
+                    "{e}; the run stopped, its last checkpoint is kept ({})",
+                    checkpoint::dir_of(run_dir).display()
+                ))));
+            }
+            Err(e) => return Err(e).context("training update"),
+        };
         csv.write(&m)?;
+        let is_last = m.update == total;
+        if cfg.eval.interval > 0 && (m.update % cfg.eval.interval == 0 || is_last) {
+            for (split, levels) in [
+                (Split::Train, train_levels),
+                (Split::Test, train_levels.complement()),
+            ] {
+                let spec = hra_ppo::EvalSpec {
+                    env_id: cfg.env.id.clone(),
+                    obs: cfg.env.obs,
+                    levels,
+                    episodes: cfg.eval.episodes,
+                    num_envs: cfg.ppo.num_envs,
+                    greedy: cfg.eval.greedy,
+                    seed: hra_envs::profile::derive_seed(cfg.seed, m.update as u64, split as u64),
+                };
+                let episodes = hra_ppo::evaluate(&trainer.policy(), trainer.device(), &spec)
+                    .context("evaluating")?;
+                eval_csv.write(&EvalRow::new(&m, split, &episodes))?;
+            }
+        }
+        if (cfg.checkpoint.interval > 0 && m.update % cfg.checkpoint.interval == 0) || is_last {
+            let c = trainer.checkpoint().context("taking a checkpoint")?;
+            checkpoint::write(run_dir, &c)?;
+            checkpoint::prune(run_dir, cfg.checkpoint.keep)?;
+        }
         times += m.times;
         let msg = format!(
             "SPS {:.0}  return {}  episodes {}",
@@ -194,7 +413,10 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path) -> Result<ExitCode> {
         bar.finish();
     }
     let wall = started.elapsed().as_secs_f64();
-    let last = last.context("no update ran")?;
+    let Some(last) = last else {
+        // Resumed at the end: nothing left to run.
+        return Ok(ExitCode::SUCCESS);
+    };
     let summary = json!({
         "name": cfg.name,
         "seed": cfg.seed,

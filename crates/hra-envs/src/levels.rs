@@ -171,6 +171,16 @@ impl LevelStream {
     pub fn sampler(&self) -> &LevelSampler {
         &self.sampler
     }
+
+    /// The stream's position (its generator state), for checkpoints.
+    pub fn position(&self) -> u64 {
+        self.rng.state
+    }
+
+    /// Moves the stream to a saved [`position`](Self::position).
+    pub fn set_position(&mut self, position: u64) {
+        self.rng.state = position;
+    }
 }
 
 /// SplitMix64 (Steele, Lea & Flood 2014): `state += 0x9E3779B97F4A7C15`, then the `mix64`

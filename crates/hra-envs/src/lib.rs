@@ -15,7 +15,9 @@ pub mod profile;
 pub mod vec_env;
 
 pub use levels::{LevelSampler, LevelSplit, LevelStream, SplitMix64};
-pub use vec_env::{EpisodeStats, StepBuffers, StepOut, VecEnv, VecEnvConfig};
+pub use vec_env::{
+    EnvState, EpisodeStats, StepBuffers, StepOut, VecEnv, VecEnvConfig, VecEnvState,
+};
 
 use thiserror::Error;
 

@@ -84,7 +84,7 @@ impl VecEnvConfig {
 }
 
 /// Statistics of one finished episode.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeStats {
     /// Which env (0..N) played it.
     pub env_index: usize,
@@ -98,6 +98,40 @@ pub struct EpisodeStats {
     pub terminated: bool,
     /// It ended by the time limit (both flags can be set: MiniGrid success on the last step).
     pub truncated: bool,
+    /// Achievements unlocked in the episode, bit `i` for [`VecEnv::achievement_names`]`[i]`
+    /// (0 for environments without achievements).
+    pub unlocked: u64,
+}
+
+impl EpisodeStats {
+    /// The episode reached its goal: it terminated with a positive return (MiniGrid: the goal
+    /// tile; an env that terminates by death has a return ≤ 0 there only if it earned nothing).
+    pub fn success(&self) -> bool {
+        self.terminated && self.episode_return > 0.0
+    }
+}
+
+/// What a [`VecEnv`] needs to continue exactly where it was, for checkpoints: per env, the level
+/// stream's position, the level being played, the actions played on it since its reset, and the
+/// episode's running return and length. Environments are deterministic given the level and the
+/// actions, so [`VecEnv::restore`] rebuilds each one by replaying.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct VecEnvState {
+    /// One entry per env.
+    pub envs: Vec<EnvState>,
+}
+
+/// One env of a [`VecEnvState`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EnvState {
+    /// [`LevelStream::position`] after drawing the current level.
+    pub level_stream: u64,
+    /// The level (reset seed) being played.
+    pub level: u64,
+    /// Actions played since the reset, in order.
+    pub actions: Vec<u16>,
+    /// Return of the episode so far.
+    pub episode_return: f64,
 }
 
 /// Caller-owned output buffers of [`VecEnv::step`]; see the [module docs](self) for shapes.
@@ -179,6 +213,8 @@ struct Slot {
     level: u64,
     episode_return: f64,
     length: u32,
+    /// Actions since the reset (capacity reserved for a whole episode), for [`VecEnvState`].
+    actions: Vec<u16>,
     finished: Option<EpisodeStats>,
 }
 
@@ -188,7 +224,20 @@ impl Slot {
         self.env.try_reset(self.level)?;
         self.episode_return = 0.0;
         self.length = 0;
+        self.actions.clear();
         Ok(())
+    }
+
+    /// Bit `i` set where achievement `i` was unlocked this episode.
+    fn unlocked(&self) -> u64 {
+        self.env.as_achievements().map_or(0, |a| {
+            a.achievement_counts()
+                .iter()
+                .take(64)
+                .enumerate()
+                .filter(|(_, c)| **c > 0)
+                .fold(0, |mask, (i, _)| mask | 1 << i)
+        })
     }
 }
 
@@ -270,6 +319,7 @@ impl VecEnv {
                 level: 0,
                 episode_return: 0.0,
                 length: 0,
+                actions: Vec::with_capacity(spec.max_episode_steps as usize + 1),
                 finished: None,
             })
             .collect::<Vec<_>>();
@@ -424,6 +474,84 @@ impl VecEnv {
     pub fn drain_episodes(&mut self) -> std::vec::Drain<'_, EpisodeStats> {
         self.episodes.drain(..)
     }
+
+    /// The achievement names of the envs (bit order of [`EpisodeStats::unlocked`]), if they
+    /// have achievements.
+    pub fn achievement_names(&self) -> Option<&'static [&'static str]> {
+        self.slots
+            .first()
+            .and_then(|s| s.env.as_achievements())
+            .map(|a| a.achievement_names())
+    }
+
+    /// The state to continue from exactly (see [`VecEnvState`]). Finished episodes not yet
+    /// drained are not part of it: drain them first.
+    pub fn state(&self) -> VecEnvState {
+        VecEnvState {
+            envs: self
+                .slots
+                .iter()
+                .map(|s| EnvState {
+                    level_stream: s.levels.position(),
+                    level: s.level,
+                    actions: s.actions.clone(),
+                    episode_return: s.episode_return,
+                })
+                .collect(),
+        }
+    }
+
+    /// Puts every env back into a saved state: each is reset to its level and replays its
+    /// actions. Then [`observe`](Self::observe) gives the observations the policy acts on next.
+    ///
+    /// # Errors
+    /// [`EnvError::InvalidConfig`] if the state has another number of envs, an action out of
+    /// range, an episode that ends during the replay or a replayed return that differs from the
+    /// saved one (the state is not one of these envs); a level generator's error.
+    pub fn restore(&mut self, state: &VecEnvState) -> Result<(), EnvError> {
+        if state.envs.len() != self.slots.len() {
+            return Err(EnvError::InvalidConfig(format!(
+                "the saved state has {} envs, this vector env {}",
+                state.envs.len(),
+                self.slots.len()
+            )));
+        }
+        let num_actions = self.spec.num_actions;
+        for (n, (slot, saved)) in self.slots.iter_mut().zip(&state.envs).enumerate() {
+            slot.levels.set_position(saved.level_stream);
+            slot.level = saved.level;
+            slot.env.try_reset(saved.level)?;
+            slot.actions.clear();
+            let mut ret = 0.0;
+            for &a in &saved.actions {
+                if usize::from(a) >= num_actions {
+                    return Err(EnvError::InvalidConfig(format!(
+                        "env {n}: saved action {a} is out of range (the env has {num_actions})"
+                    )));
+                }
+                let step = slot.env.step(usize::from(a));
+                ret += step.reward;
+                slot.actions.push(a);
+                if step.done() {
+                    return Err(EnvError::InvalidConfig(format!(
+                        "env {n}: the saved episode on level {} ends during the replay",
+                        saved.level
+                    )));
+                }
+            }
+            if ret.to_bits() != saved.episode_return.to_bits() {
+                return Err(EnvError::InvalidConfig(format!(
+                    "env {n}: replaying level {} gives return {ret}, the saved state says {}",
+                    saved.level, saved.episode_return
+                )));
+            }
+            slot.episode_return = ret;
+            slot.length = saved.actions.len() as u32;
+            slot.finished = None;
+        }
+        self.episodes.clear();
+        Ok(())
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -441,6 +569,7 @@ fn step_chunk(
         let step = slot.env.step(actions[i]);
         slot.episode_return += step.reward;
         slot.length += 1;
+        slot.actions.push(actions[i] as u16);
         rewards[i] = step.reward as f32;
         terminated[i] = step.terminated;
         truncated[i] = step.truncated;
@@ -453,6 +582,7 @@ fn step_chunk(
                 length: slot.length,
                 terminated: step.terminated,
                 truncated: step.truncated,
+                unlocked: slot.unlocked(),
             });
             slot.start()?;
         }

@@ -2,6 +2,7 @@
 //!
 //! * [`losses`]: the PPO losses as pure tensor functions (TV6).
 //! * [`clip`]: global gradient-norm clipping over all parameters (Burn's is per tensor).
+//! * [`mod@evaluate`]: play whole episodes on a level set with a policy, apart from training.
 //! * [`trainer`]: time-major rollout storage and the training loop in numbered phases.
 //! * [`config`]: the `ppo` and `advantage` config sections and the typed [`ConfigError`];
 //!   [`TrainerConfig::resolve`] checks a config once into a [`ResolvedTrainer`].
@@ -10,6 +11,7 @@
 
 pub mod clip;
 pub mod config;
+pub mod evaluate;
 pub mod losses;
 pub mod trainer;
 
@@ -17,7 +19,11 @@ pub use config::{
     AdvantageConfig, AdvantageField, AdvantageMode, ConfigError, GammaReadingDef, HypConfig,
     PpoConfig, PpoField, RewardScaling, RiemannRuleDef, TrainerField,
 };
-pub use trainer::{PhaseTimes, ResolvedTrainer, Rollout, Trainer, TrainerConfig, UpdateMetrics};
+pub use evaluate::{EvalSpec, evaluate};
+pub use trainer::{
+    Checkpoint, PhaseTimes, ResolvedTrainer, Rollout, ScalerState, Trainer, TrainerConfig,
+    TrainerState, UpdateMetrics, load_policy,
+};
 
 use thiserror::Error;
 
@@ -34,6 +40,22 @@ pub enum PpoError {
         expected: String,
         /// `N × env id` of the vector env.
         got: String,
+    },
+    /// A checkpoint cannot be written or does not fit this trainer.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
+    /// A loss, the gradient norm or a parameter became NaN or infinite; the update's changes
+    /// are not kept in any checkpoint.
+    #[error(
+        "update {update}: {term} is not finite ({value}); lower ppo.learning_rate or check the rewards"
+    )]
+    NonFinite {
+        /// The update (1-based) in which it happened.
+        update: usize,
+        /// Which quantity: `policy_loss`, `value_loss`, `entropy`, `grad_norm` or `parameters`.
+        term: &'static str,
+        /// Its value.
+        value: f64,
     },
     /// An environment failed (level generation gave up).
     #[error("environment: {0}")]

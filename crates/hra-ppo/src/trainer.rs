@@ -14,11 +14,12 @@ use burn::optim::ModuleOptimizer;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use hra_core::{GaeInputs, ResolvedHeads, RewardScaler};
-use hra_envs::{EnvSpec, EpisodeStats, StepBuffers, VecEnv};
+use hra_envs::{EnvSpec, EpisodeStats, StepBuffers, VecEnv, VecEnvState};
 use hra_nets::{ActorCritic, NetConfig, ResolvedNet};
-use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha12Rng;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{ConfigError, TrainerField};
 use crate::{AdvantageConfig, PpoConfig, PpoError, clip, losses};
@@ -318,7 +319,9 @@ pub struct Trainer {
     /// This step's actions as env indices `[N]` (reused, no allocation per step).
     step_actions: Vec<usize>,
     scaler: Option<RewardScaler>,
-    rng: StdRng,
+    /// Action sampling and minibatch shuffles: `rand`'s `StdRng` algorithm (ChaCha12), named so
+    /// that its position can be saved.
+    rng: ChaCha12Rng,
     buf: Rollout,
     total_updates: usize,
     update: usize,
@@ -329,7 +332,12 @@ pub struct Trainer {
 }
 
 /// Runs the plain-device policy on a batch of u8 observations; returns `(logits [B·A], values [B·H])`.
-fn infer(model: &ActorCritic, obs: &[u8], batch: usize, device: &Device) -> (Vec<f32>, Vec<f32>) {
+pub(crate) fn infer(
+    model: &ActorCritic,
+    obs: &[u8],
+    batch: usize,
+    device: &Device,
+) -> (Vec<f32>, Vec<f32>) {
     let (logits, values) = model.forward(model.obs_tensor(obs, batch, device));
     (host(logits), host(values))
 }
@@ -346,10 +354,10 @@ fn scalar(t: Tensor<1>) -> f64 {
 }
 
 /// Samples one action per row of `logits` (`[B, A]`) by inverse CDF in f64; returns its log-prob.
-fn sample(
+pub(crate) fn sample(
     logits: &[f32],
     num_actions: usize,
-    rng: &mut StdRng,
+    rng: &mut ChaCha12Rng,
     actions: &mut [i64],
     logp: &mut [f32],
 ) {
@@ -370,6 +378,77 @@ fn sample(
         actions[b] = pick as i64;
         logp[b] = (row[pick] as f64 - log_z) as f32;
     }
+}
+
+/// The network of a checkpoint on a plain `device`, built from `resolved` (e.g. for `hra eval`).
+///
+/// # Errors
+/// [`PpoError::Checkpoint`] if the bytes are not a network record or the record does not fit
+/// the resolved network (another architecture, other shapes).
+pub fn load_policy(
+    resolved: &ResolvedTrainer,
+    model: &[u8],
+    device: &Device,
+) -> Result<ActorCritic, PpoError> {
+    let record =
+        burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(model.to_vec()))
+            .map_err(|e| PpoError::Checkpoint(format!("the network record is unreadable: {e}")))?;
+    resolved
+        .net()
+        .init(resolved.config().seed, device)
+        .try_load_record(record)
+        .map_err(|e| PpoError::Checkpoint(format!("the network does not fit this config: {e}")))
+}
+
+/// The trainer's random stream of a run seed.
+fn trainer_rng(seed: u64) -> ChaCha12Rng {
+    ChaCha12Rng::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(1))
+}
+
+/// Everything besides the network and the optimizer that a run needs to continue exactly
+/// (serde form, for checkpoints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainerState {
+    /// Updates done.
+    pub update: usize,
+    /// Environment steps done.
+    pub global_step: u64,
+    /// Episodes finished.
+    pub episodes: u64,
+    /// Position (in 32-bit words) of the trainer's ChaCha12 stream, whose seed derives from
+    /// the run seed.
+    pub rng_word_pos: u64,
+    /// Reward scaler statistics and per-env running returns (`None` when scaling is off).
+    pub scaler: Option<ScalerState>,
+    /// The episode window behind the logged return and length, oldest first.
+    pub recent: Vec<EpisodeStats>,
+    /// The training environments.
+    pub envs: VecEnvState,
+}
+
+/// A [`RewardScaler`]'s state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScalerState {
+    /// Running mean of the discounted return.
+    pub mean: f64,
+    /// Its running variance.
+    pub var: f64,
+    /// Its running count.
+    pub count: f64,
+    /// Per-env running discounted returns.
+    pub returns: Vec<f64>,
+}
+
+/// A trainer's full state: [`TrainerState`] plus the network and the Adam moments as burnpack
+/// bytes (`Module::into_record`, `ModuleOptimizer::into_bytes`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checkpoint {
+    /// Counters, RNG position, scaler, episode window, environments.
+    pub state: TrainerState,
+    /// The network.
+    pub model: Vec<u8>,
+    /// The optimizer.
+    pub optim: Vec<u8>,
 }
 
 impl Trainer {
@@ -415,9 +494,7 @@ impl Trainer {
             step,
             step_actions: vec![0; n],
             scaler,
-            rng: StdRng::seed_from_u64(
-                cfg.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(1),
-            ),
+            rng: trainer_rng(cfg.seed),
             buf: Rollout::new(t, n, h, obs_len),
             total_updates,
             update: 0,
@@ -436,6 +513,118 @@ impl Trainer {
     pub fn from_config(cfg: TrainerConfig, venv: VecEnv, device: Device) -> Result<Self, PpoError> {
         let resolved = cfg.resolve(venv.spec())?;
         Self::new(resolved, venv, device)
+    }
+
+    /// Everything needed to continue this run exactly (between updates).
+    ///
+    /// # Errors
+    /// [`PpoError::Checkpoint`] if Burn cannot serialise the network or the optimizer.
+    pub fn checkpoint(&self) -> Result<Checkpoint, PpoError> {
+        let model = self
+            .model()
+            .clone()
+            .into_record()
+            .into_bytes()
+            .map_err(|e| PpoError::Checkpoint(format!("serialising the network: {e}")))?;
+        let optim = self
+            .optim
+            .into_bytes()
+            .map_err(|e| PpoError::Checkpoint(format!("serialising the optimizer: {e}")))?;
+        let rng_word_pos = u64::try_from(self.rng.get_word_pos())
+            .map_err(|_| PpoError::Checkpoint("the RNG position exceeds 2^64 words".into()))?;
+        Ok(Checkpoint {
+            state: TrainerState {
+                update: self.update,
+                global_step: self.global_step,
+                episodes: self.episodes,
+                rng_word_pos,
+                scaler: self.scaler.as_ref().map(|s| ScalerState {
+                    mean: s.stats().mean,
+                    var: s.stats().var,
+                    count: s.stats().count,
+                    returns: s.running_returns().to_vec(),
+                }),
+                recent: self.recent.iter().copied().collect(),
+                envs: self.venv.state(),
+            },
+            model: model.to_vec(),
+            optim: optim.to_vec(),
+        })
+    }
+
+    /// A trainer that continues from `checkpoint` as if it had never stopped: [`Trainer::new`],
+    /// then the network, optimizer, RNG position, counters, scaler, episode window and
+    /// environments of the checkpoint.
+    ///
+    /// # Errors
+    /// [`PpoError::Checkpoint`] naming what does not fit (another network, another number of
+    /// envs, a replay that differs); see [`Trainer::new`] for the rest.
+    pub fn resume(
+        resolved: ResolvedTrainer,
+        venv: VecEnv,
+        device: Device,
+        checkpoint: &Checkpoint,
+    ) -> Result<Self, PpoError> {
+        let mut t = Self::new(resolved, venv, device)?;
+        let bad =
+            |what: &str, e: &dyn std::fmt::Display| PpoError::Checkpoint(format!("{what}: {e}"));
+        let record = burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(
+            checkpoint.model.clone(),
+        ))
+        .map_err(|e| bad("the network record is unreadable", &e))?;
+        let model = t
+            .model
+            .take()
+            .expect("model present between steps")
+            .try_load_record(record)
+            .map_err(|e| bad("the network does not fit this config", &e))?;
+        t.model = Some(model);
+        let optim = AdamConfig::new()
+            .with_epsilon(t.cfg.ppo.adam_eps as f32)
+            .init();
+        t.optim = optim
+            .from_bytes(burn::tensor::Bytes::from_bytes_vec(
+                checkpoint.optim.clone(),
+            ))
+            .map_err(|e| bad("the optimizer record is unreadable", &e))?;
+        let s = &checkpoint.state;
+        if s.update > t.total_updates {
+            return Err(PpoError::Checkpoint(format!(
+                "the checkpoint is at update {} of a run of {} updates",
+                s.update, t.total_updates
+            )));
+        }
+        t.update = s.update;
+        t.global_step = s.global_step;
+        t.episodes = s.episodes;
+        t.rng.set_word_pos(u128::from(s.rng_word_pos));
+        match (t.scaler.as_mut(), &s.scaler) {
+            (Some(scaler), Some(saved))
+                if saved.returns.len() == scaler.running_returns().len() =>
+            {
+                scaler.restore(
+                    hra_core::normalize::RunningMeanStd {
+                        mean: saved.mean,
+                        var: saved.var,
+                        count: saved.count,
+                    },
+                    &saved.returns,
+                );
+            }
+            (None, None) => {}
+            _ => {
+                return Err(PpoError::Checkpoint(
+                    "the reward scaler's state does not match ppo.reward_scaling / ppo.num_envs"
+                        .into(),
+                ));
+            }
+        }
+        t.recent = s.recent.iter().copied().collect();
+        t.venv
+            .restore(&s.envs)
+            .map_err(|e| bad("the environments do not replay", &e))?;
+        t.venv.observe(&mut t.step.obs);
+        Ok(t)
     }
 
     /// Number of updates the run will make (`total_steps / (N·T)`).
@@ -469,6 +658,16 @@ impl Trainer {
     /// is kept; the new module must have the same structure.
     pub fn set_model(&mut self, model: ActorCritic) {
         self.model = Some(model.fork(&self.train_device));
+    }
+
+    /// A plain-device copy of the current network (no autodiff graph), e.g. for evaluation.
+    pub fn policy(&self) -> ActorCritic {
+        self.model().valid()
+    }
+
+    /// The plain device the policy acts on.
+    pub fn device(&self) -> &Device {
+        &self.device
     }
 
     /// The plain-device per-head values of a batch of observations, `[B·H]`.
@@ -663,7 +862,25 @@ impl Trainer {
 
                 let grads = GradientsParams::from_grads(total.backward(), &model);
                 let (grads, norm) = clip::clip_global_norm(&model, grads, ppo.max_grad_norm);
-                sums.grad_norm += norm.map_or(0.0, scalar);
+                let norm = norm.map_or(0.0, scalar);
+                sums.grad_norm += norm;
+                // NaN guard: stop before a non-finite step reaches the parameters.
+                let update = self.update + 1;
+                for (term, value) in [
+                    ("policy_loss", sums.policy_loss),
+                    ("value_loss", sums.value_loss),
+                    ("entropy", sums.entropy),
+                    ("grad_norm", norm),
+                ] {
+                    if !value.is_finite() {
+                        self.model = Some(model);
+                        return Err(PpoError::NonFinite {
+                            update,
+                            term,
+                            value,
+                        });
+                    }
+                }
                 self.model = Some(self.optim.step(lr, model, grads));
                 sums.minibatches += 1;
             }

@@ -1,0 +1,183 @@
+//! Checkpoints and `hra train --resume`: a run killed with SIGKILL at random moments and resumed
+//! each time ends with the metrics.csv and eval.csv of an uninterrupted run (every column but
+//! the wall-clock ones); a damaged newest checkpoint is skipped; resuming with changed settings
+//! is refused unless `--force`; resuming a finished run says so.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::Duration;
+
+fn hra() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_hra"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hra-resume-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+const CONFIG: &str = "configs/tiny/multiroom-hra-avg.json";
+/// 40 updates of 4 envs × 16 steps; the tiny configs evaluate and checkpoint every update.
+const STEPS: &str = "total_steps=2560";
+
+fn train(out: &Path) -> Command {
+    let mut c = hra();
+    c.args(["train", CONFIG, "--set", STEPS, "--out"]).arg(out);
+    c
+}
+
+fn resume(dir: &Path) -> Command {
+    let mut c = hra();
+    c.args(["train", "--resume"]).arg(dir);
+    c
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// A CSV without its wall-clock columns (sps, *_s).
+fn deterministic(path: &Path) -> Vec<String> {
+    let csv = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let keep: Vec<bool> = header
+        .iter()
+        .map(|c| *c != "sps" && !c.ends_with("_s"))
+        .collect();
+    lines
+        .map(|l| {
+            l.split(',')
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| v)
+                .collect::<Vec<_>>()
+                .join(",")
+        })
+        .collect()
+}
+
+fn assert_same_run(a: &Path, b: &Path) {
+    for file in ["metrics.csv", "eval.csv"] {
+        let (x, y) = (deterministic(&a.join(file)), deterministic(&b.join(file)));
+        assert_eq!(
+            x, y,
+            "{file} of the resumed run differs from the uninterrupted one"
+        );
+    }
+}
+
+#[test]
+fn a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
+    let whole = scratch("whole");
+    let o = train(&whole).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(deterministic(&whole.join("metrics.csv")).len(), 40);
+    assert_eq!(
+        deterministic(&whole.join("eval.csv")).len(),
+        80,
+        "train + test per update"
+    );
+
+    let dir = scratch("killed");
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next_delay = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        Duration::from_millis(15 + rng % 200)
+    };
+    let mut kills = 0;
+    let mut child = train(&dir).stdout(Stdio::null()).spawn().expect("spawn");
+    loop {
+        std::thread::sleep(next_delay());
+        if let Some(status) = child.try_wait().expect("wait") {
+            assert!(status.success(), "the run failed: {status}");
+            break;
+        }
+        child.kill().expect("SIGKILL");
+        child.wait().expect("reaped");
+        kills += 1;
+        assert!(kills < 400, "the run never finished");
+        child = if dir.join("checkpoints").exists() {
+            resume(&dir).stdout(Stdio::null()).spawn().expect("spawn")
+        } else {
+            // Killed before the first checkpoint: nothing to resume, start again.
+            let _ = std::fs::remove_dir_all(&dir);
+            train(&dir).stdout(Stdio::null()).spawn().expect("spawn")
+        };
+    }
+    assert!(
+        kills >= 3,
+        "only {kills} kills landed before the run finished"
+    );
+    assert_same_run(&whole, &dir);
+    eprintln!("killed and resumed {kills} times");
+
+    // Resuming a finished run says so and changes nothing.
+    let o = resume(&dir).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("finished"),
+        "{}",
+        text(&o)
+    );
+    let _ = std::fs::remove_dir_all(&whole);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_damaged_newest_checkpoint_is_skipped_and_changed_settings_are_refused() {
+    let whole = scratch("whole-b");
+    let o = train(&whole).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = scratch("damaged");
+    let o = train(&dir).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    // The tiny configs keep the last two checkpoints: 39 and 40. Damage 40 and pretend the run
+    // stopped after update 39.
+    let ckpts = dir.join("checkpoints");
+    let newest = ckpts.join("update-000040.ckpt");
+    let bytes = std::fs::read(&newest).expect("checkpoint");
+    std::fs::write(&newest, &bytes[..bytes.len() / 2]).expect("truncate");
+
+    let o = resume(&dir)
+        .arg("--set")
+        .arg("ppo.learning_rate=0.1")
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("ppo.learning_rate")
+            && String::from_utf8_lossy(&o.stderr).contains("--force"),
+        "{}",
+        text(&o)
+    );
+
+    let o = resume(&dir).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("update-000040.ckpt") && err.contains("truncated"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("update 39"),
+        "{}",
+        text(&o)
+    );
+    assert_same_run(&whole, &dir);
+
+    let o = resume(&scratch("nothing")).output().expect("run");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&whole);
+    let _ = std::fs::remove_dir_all(&dir);
+}
