@@ -181,3 +181,34 @@ fn a_damaged_newest_checkpoint_is_skipped_and_changed_settings_are_refused() {
     let _ = std::fs::remove_dir_all(&whole);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_non_finite_update_stops_the_run_with_exit_code_3_naming_update_and_term() {
+    let dir = scratch("nan");
+    let o = hra()
+        .args(["train", CONFIG, "--set", STEPS])
+        .args([
+            "--set",
+            "ppo.learning_rate=1e30",
+            "--set",
+            "ppo.max_grad_norm=1e30",
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(3), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("update 1: ")
+            && err.contains("is not finite")
+            && err.contains("learning_rate"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        !dir.join("checkpoints").exists(),
+        "no non-finite state is saved"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

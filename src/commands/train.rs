@@ -360,9 +360,12 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
         let m = match trainer.update() {
             Ok(m) => m,
             Err(e @ PpoError::NonFinite { .. }) => {
+                let kept = match checkpoint::list(run_dir)?.first() {
+                    Some((_, path)) => format!("its last checkpoint is kept: {}", path.display()),
+                    None => "no checkpoint was written yet".into(),
+                };
                 return Err(anyhow::Error::new(TrainingStopped(format!(
-                    "{e}; the run stopped, its last checkpoint is kept ({})",
-                    checkpoint::dir_of(run_dir).display()
+                    "{e}; the run stopped, {kept}"
                 ))));
             }
             Err(e) => return Err(e).context("training update"),
