@@ -50,21 +50,27 @@ impl ser::Error for FlattenError {
 /// data-carrying enum variant.
 pub fn flatten<T: Serialize>(value: &T) -> Result<FlatRecord, FlattenError> {
     let mut record = FlatRecord::default();
-    value.serialize(TopLevel(&mut record))?;
+    value.serialize(Cell {
+        record: &mut record,
+        name: String::new(),
+        top: true,
+    })?;
     Ok(record)
 }
 
-/// The top level: only a struct is accepted.
-struct TopLevel<'a>(&'a mut FlatRecord);
-
-/// One named cell (or, for sequences and nested structs, a group of cells).
+/// One named cell (or, for sequences and nested structs, a group of cells). At the top level
+/// (`top`) only a struct is accepted.
 struct Cell<'a> {
     record: &'a mut FlatRecord,
     name: String,
+    top: bool,
 }
 
 impl Cell<'_> {
     fn push(self, text: impl Display) -> Result<(), FlattenError> {
+        if self.top {
+            return Err(unsupported("a bare value outside a struct"));
+        }
         self.record.names.push(self.name);
         self.record.cells.push(text.to_string());
         Ok(())
@@ -93,6 +99,7 @@ impl ser::SerializeStruct for Fields<'_> {
         value.serialize(Cell {
             record: self.0,
             name: key.to_string(),
+            top: false,
         })
     }
 
@@ -111,6 +118,7 @@ impl ser::SerializeSeq for Elements<'_> {
         value.serialize(Cell {
             record: self.record,
             name,
+            top: false,
         })
     }
 
@@ -141,15 +149,6 @@ macro_rules! scalars_push {
     ($($method:ident: $ty:ty),* $(,)?) => {
         $(fn $method(self, v: $ty) -> Result<(), FlattenError> {
             self.push(v)
-        })*
-    };
-}
-
-/// The scalar methods of a serializer that refuses bare scalars.
-macro_rules! scalars_refuse {
-    ($($method:ident: $ty:ty),* $(,)?) => {
-        $(fn $method(self, _: $ty) -> Result<(), FlattenError> {
-            Err(unsupported("a bare value outside a struct"))
         })*
     };
 }
@@ -222,6 +221,9 @@ impl<'a> ser::Serializer for Cell<'a> {
     }
 
     fn serialize_seq(self, _: Option<usize>) -> Result<Elements<'a>, FlattenError> {
+        if self.top {
+            return Err(unsupported("a sequence outside a struct"));
+        }
         Ok(Elements {
             record: self.record,
             name: self.name,
@@ -271,109 +273,6 @@ impl<'a> ser::Serializer for Cell<'a> {
         Err(unsupported(&format!(
             "the enum variant `{variant}` with data"
         )))
-    }
-}
-
-impl<'a> ser::Serializer for TopLevel<'a> {
-    type Ok = ();
-    type Error = FlattenError;
-    type SerializeSeq = Impossible<(), FlattenError>;
-    type SerializeTuple = Impossible<(), FlattenError>;
-    type SerializeTupleStruct = Impossible<(), FlattenError>;
-    type SerializeTupleVariant = Impossible<(), FlattenError>;
-    type SerializeMap = Impossible<(), FlattenError>;
-    type SerializeStruct = Fields<'a>;
-    type SerializeStructVariant = Impossible<(), FlattenError>;
-
-    scalars_refuse!(
-        serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32,
-        serialize_i64: i64, serialize_i128: i128, serialize_u8: u8, serialize_u16: u16,
-        serialize_u32: u32, serialize_u64: u64, serialize_u128: u128, serialize_f32: f32,
-        serialize_f64: f64, serialize_char: char, serialize_str: &str,
-        serialize_bytes: &[u8], serialize_unit_struct: &'static str,
-    );
-
-    fn serialize_none(self) -> Result<(), FlattenError> {
-        Err(unsupported("a bare value outside a struct"))
-    }
-
-    fn serialize_some<T: ?Sized + Serialize>(self, value: &T) -> Result<(), FlattenError> {
-        value.serialize(self)
-    }
-
-    fn serialize_unit(self) -> Result<(), FlattenError> {
-        Err(unsupported("a bare value outside a struct"))
-    }
-
-    fn serialize_unit_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-    ) -> Result<(), FlattenError> {
-        Err(unsupported("a bare value outside a struct"))
-    }
-
-    fn serialize_newtype_struct<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        value: &T,
-    ) -> Result<(), FlattenError> {
-        value.serialize(self)
-    }
-
-    fn serialize_newtype_variant<T: ?Sized + Serialize>(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: &T,
-    ) -> Result<(), FlattenError> {
-        Err(unsupported("an enum at the top level"))
-    }
-
-    fn serialize_seq(self, _: Option<usize>) -> Result<Self::SerializeSeq, FlattenError> {
-        Err(unsupported("a sequence at the top level"))
-    }
-
-    fn serialize_tuple(self, _: usize) -> Result<Self::SerializeTuple, FlattenError> {
-        Err(unsupported("a tuple at the top level"))
-    }
-
-    fn serialize_tuple_struct(
-        self,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeTupleStruct, FlattenError> {
-        Err(unsupported("a tuple struct at the top level"))
-    }
-
-    fn serialize_tuple_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeTupleVariant, FlattenError> {
-        Err(unsupported("an enum at the top level"))
-    }
-
-    fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, FlattenError> {
-        Err(unsupported("a map at the top level"))
-    }
-
-    fn serialize_struct(self, _: &'static str, _: usize) -> Result<Fields<'a>, FlattenError> {
-        Ok(Fields(self.0))
-    }
-
-    fn serialize_struct_variant(
-        self,
-        _: &'static str,
-        _: u32,
-        _: &'static str,
-        _: usize,
-    ) -> Result<Self::SerializeStructVariant, FlattenError> {
-        Err(unsupported("an enum at the top level"))
     }
 }
 

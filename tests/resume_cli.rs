@@ -7,6 +7,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
+mod support;
+use support::deterministic_columns;
+
 fn hra() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_hra"));
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
@@ -43,25 +46,10 @@ fn text(o: &Output) -> String {
     )
 }
 
-/// A CSV without its wall-clock columns (sps, *_s).
+/// A CSV file without its wall-clock columns.
 fn deterministic(path: &Path) -> Vec<String> {
     let csv = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let keep: Vec<bool> = header
-        .iter()
-        .map(|c| *c != "sps" && !c.ends_with("_s"))
-        .collect();
-    lines
-        .map(|l| {
-            l.split(',')
-                .zip(&keep)
-                .filter(|(_, k)| **k)
-                .map(|(v, _)| v)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect()
+    deterministic_columns(&csv)
 }
 
 fn assert_same_run(a: &Path, b: &Path) {

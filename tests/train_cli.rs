@@ -5,6 +5,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+mod support;
+use support::deterministic_columns;
+
 fn hra() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hra"))
 }
@@ -219,26 +222,6 @@ fn every_tiny_config_trains_on_flex_and_ndarray() {
             let _ = std::fs::remove_dir_all(&dir);
         }
     }
-}
-
-/// metrics.csv without the wall-clock columns (sps and the *_s timings).
-fn deterministic_columns(csv: &str) -> Vec<String> {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
-    let keep: Vec<bool> = header
-        .iter()
-        .map(|c| *c != "sps" && !c.ends_with("_s"))
-        .collect();
-    lines
-        .map(|l| {
-            l.split(',')
-                .zip(&keep)
-                .filter(|(_, k)| **k)
-                .map(|(v, _)| v)
-                .collect::<Vec<_>>()
-                .join(",")
-        })
-        .collect()
 }
 
 #[test]

@@ -13,7 +13,7 @@ use hra_ppo::{Checkpoint, PhaseTimes, PpoError, Trainer, UpdateMetrics};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
-use crate::config::{self, ResolvedRun, RunConfig};
+use crate::config::{self, ResolvedFacts, ResolvedRun, RunConfig};
 use crate::{InputError, TrainingStopped, checkpoint, flat_record};
 
 /// Arguments of `hra train`.
@@ -225,11 +225,12 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
     }
     let cfg = config::from_value(value, &record_path.display().to_string())?;
     let resolved = cfg.resolve()?;
-    let mut now = resolved.record();
-    now.resolved
-        .hra_version
-        .clone_from(&record.resolved.hra_version);
-    if now.resolved != record.resolved && !force {
+    let now = resolved.record();
+    let same_resolution = ResolvedFacts {
+        hra_version: record.resolved.hra_version.clone(),
+        ..now.resolved.clone()
+    } == record.resolved;
+    if !same_resolution && !force {
         return Err(InputError::new(format!(
             "--resume {}: this hra resolves the saved config differently from the hra that wrote it; add --force to resume anyway",
             run_dir.display()
@@ -251,7 +252,7 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if !changed.is_empty() {
-        let json = serde_json::to_string_pretty(&resolved.record()).context("config.json")?;
+        let json = serde_json::to_string_pretty(&now).context("config.json")?;
         write_atomic(&record_path, json.as_bytes())?;
     }
     println!(
@@ -373,6 +374,7 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
         csv.write(&m)?;
         let is_last = m.update == total;
         if cfg.eval.interval > 0 && (m.update % cfg.eval.interval == 0 || is_last) {
+            let policy = trainer.policy();
             for (split, levels) in [
                 (Split::Train, train_levels),
                 (Split::Test, train_levels.complement()),
@@ -386,8 +388,8 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
                     greedy: cfg.eval.greedy,
                     seed: hra_envs::profile::derive_seed(cfg.seed, m.update as u64, split as u64),
                 };
-                let episodes = hra_ppo::evaluate(&trainer.policy(), trainer.device(), &spec)
-                    .context("evaluating")?;
+                let episodes =
+                    hra_ppo::evaluate(&policy, trainer.device(), &spec).context("evaluating")?;
                 eval_csv.write(&EvalRow::new(&m, split, &episodes))?;
             }
         }
