@@ -4,6 +4,14 @@
 train NAME *ARGS:
     cargo run --release --bin hra -- train configs/{{NAME}}.json {{ARGS}}
 
+# Evaluate a run's newest checkpoint (e.g. `just eval runs/X --levels test --json`).
+eval RUN *ARGS:
+    cargo run --release --bin hra -- eval {{RUN}} {{ARGS}}
+
+# Learning curves of one or more runs (e.g. `just plot runs/A runs/B --out curves.png`).
+plot *ARGS:
+    cargo run --release --bin hra -- plot {{ARGS}}
+
 # Train on the wgpu backend (GPU, or lavapipe without one); builds Burn's wgpu stack (slow).
 train-wgpu NAME *ARGS:
     cargo run --release --features wgpu --bin hra -- train configs/{{NAME}}.json --set backend=wgpu {{ARGS}}

@@ -145,6 +145,18 @@ pub fn read(path: &Path) -> Result<Checkpoint> {
     })
 }
 
+/// The newest checkpoint of `run_dir` that reads back, with its path (a damaged one is reported
+/// on stderr and skipped); `None` if there is none.
+pub fn latest_good(run_dir: &Path) -> Result<Option<(Checkpoint, PathBuf)>> {
+    for (_, path) in list(run_dir)? {
+        match read(&path) {
+            Ok(c) => return Ok(Some((c, path))),
+            Err(e) => eprintln!("skipping {}: {e:#}", path.display()),
+        }
+    }
+    Ok(None)
+}
+
 /// Deletes all but the newest `keep` checkpoints (`keep = 0` keeps all).
 pub fn prune(run_dir: &Path, keep: usize) -> Result<()> {
     if keep == 0 {

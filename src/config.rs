@@ -100,6 +100,10 @@ pub struct EnvConfig {
 pub struct LogConfig {
     /// Episodes averaged for the logged return/length.
     pub episode_window: usize,
+    /// Also write every metrics.csv and eval.csv number as a TensorBoard scalar
+    /// (`RUN_DIR/tb/events.out.tfevents.*`). Optional in config files (default false).
+    #[serde(default)]
+    pub tensorboard: bool,
 }
 
 /// Reads `path` and applies the `--set` overrides, without deserialising. A run directory's
@@ -220,6 +224,25 @@ pub struct RunRecord {
     pub run: RunConfig,
     /// What resolution computed from it.
     pub resolved: ResolvedFacts,
+}
+
+impl RunRecord {
+    /// Reads `RUN_DIR/config.json`; `flag` names the argument that pointed here (`--resume`).
+    ///
+    /// # Errors
+    /// An [`InputError`] naming the directory or file: no run there, or not a run record.
+    pub fn read(run_dir: &Path, flag: &str) -> Result<Self> {
+        let path = run_dir.join("config.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| {
+            InputError::new(format!(
+                "{flag} {}: no run here ({}: {e})",
+                run_dir.display(),
+                path.display()
+            ))
+        })?;
+        serde_json::from_str(&text)
+            .map_err(|e| InputError::new(format!("{}: not a run record: {e}", path.display())))
+    }
 }
 
 /// The computed part of a [`RunRecord`].
@@ -360,7 +383,10 @@ mod tests {
             net: NetConfig::default(),
             advantage: AdvantageConfig::default(),
             ppo: PpoConfig::default(),
-            log: LogConfig { episode_window: 1 },
+            log: LogConfig {
+                episode_window: 1,
+                tensorboard: false,
+            },
             description: String::new(),
             eval: EvalConfig {
                 interval: 0,

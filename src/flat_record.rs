@@ -10,6 +10,7 @@
 //! | `Option` | the field's name | empty for `None` |
 //! | sequence `xs` | `xs0`, `xs1`, … (name it with `#[serde(rename = "loss_h")]` for `loss_h0`, …) | each element |
 //! | nested struct | the nested struct's own field names | as above |
+//! | map (string or number keys) | its keys (an empty map: no columns) | each value, as above |
 
 use std::fmt::{self, Display};
 
@@ -25,7 +26,8 @@ pub struct FlatRecord {
     pub cells: Vec<String>,
 }
 
-/// What cannot be flattened (a map, a data-carrying enum, a bare value outside a struct).
+/// What cannot be flattened (a data-carrying enum, a map key that is not a scalar, a bare value
+/// outside a struct).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlattenError(String);
 
@@ -46,8 +48,8 @@ impl ser::Error for FlattenError {
 /// Flattens `value`, which must serialize as a struct.
 ///
 /// # Errors
-/// A [`FlattenError`] for a top-level value that is not a struct, or a field that is a map or a
-/// data-carrying enum variant.
+/// A [`FlattenError`] for a top-level value that is not a struct, a field that is a
+/// data-carrying enum variant, or a map key that is not a scalar.
 pub fn flatten<T: Serialize>(value: &T) -> Result<FlatRecord, FlattenError> {
     let mut record = FlatRecord::default();
     value.serialize(Cell {
@@ -85,6 +87,49 @@ struct Elements<'a> {
     record: &'a mut FlatRecord,
     name: String,
     index: usize,
+}
+
+/// Collects the entries of a map field: each key names a column.
+struct Entries<'a> {
+    record: &'a mut FlatRecord,
+    key: Option<String>,
+}
+
+impl ser::SerializeMap for Entries<'_> {
+    type Ok = ();
+    type Error = FlattenError;
+
+    fn serialize_key<T: ?Sized + Serialize>(&mut self, key: &T) -> Result<(), FlattenError> {
+        let mut named = FlatRecord::default();
+        key.serialize(Cell {
+            record: &mut named,
+            name: String::new(),
+            top: false,
+        })?;
+        match <[String; 1]>::try_from(named.cells) {
+            Ok([key]) => {
+                self.key = Some(key);
+                Ok(())
+            }
+            Err(_) => Err(unsupported("a map key that is not a string or number")),
+        }
+    }
+
+    fn serialize_value<T: ?Sized + Serialize>(&mut self, value: &T) -> Result<(), FlattenError> {
+        let name = self
+            .key
+            .take()
+            .ok_or_else(|| unsupported("a map value without a key"))?;
+        value.serialize(Cell {
+            record: self.record,
+            name,
+            top: false,
+        })
+    }
+
+    fn end(self) -> Result<(), FlattenError> {
+        Ok(())
+    }
 }
 
 impl ser::SerializeStruct for Fields<'_> {
@@ -160,7 +205,7 @@ impl<'a> ser::Serializer for Cell<'a> {
     type SerializeTuple = Elements<'a>;
     type SerializeTupleStruct = Impossible<(), FlattenError>;
     type SerializeTupleVariant = Impossible<(), FlattenError>;
-    type SerializeMap = Impossible<(), FlattenError>;
+    type SerializeMap = Entries<'a>;
     type SerializeStruct = Fields<'a>;
     type SerializeStructVariant = Impossible<(), FlattenError>;
 
@@ -255,8 +300,14 @@ impl<'a> ser::Serializer for Cell<'a> {
         )))
     }
 
-    fn serialize_map(self, _: Option<usize>) -> Result<Self::SerializeMap, FlattenError> {
-        Err(unsupported(&format!("the map in `{}`", self.name)))
+    fn serialize_map(self, _: Option<usize>) -> Result<Entries<'a>, FlattenError> {
+        if self.top {
+            return Err(unsupported("a map outside a struct"));
+        }
+        Ok(Entries {
+            record: self.record,
+            key: None,
+        })
     }
 
     fn serialize_struct(self, _: &'static str, _: usize) -> Result<Fields<'a>, FlattenError> {
@@ -344,15 +395,44 @@ mod tests {
         assert_eq!(r.cells[4].parse::<f64>(), Ok(1e-7));
     }
 
+    #[derive(Serialize)]
+    struct WithMap<K: Ord + Serialize> {
+        first: u8,
+        m: BTreeMap<K, f64>,
+        last: u8,
+    }
+
     #[test]
-    fn maps_and_bare_values_are_refused() {
-        #[derive(Serialize)]
-        struct WithMap {
-            m: BTreeMap<String, f64>,
-        }
-        let e = flatten(&WithMap { m: BTreeMap::new() }).expect_err("map");
-        assert!(e.to_string().contains("map in `m`"), "{e}");
+    fn map_keys_name_columns_and_an_empty_map_has_none() {
+        let m = BTreeMap::from([("score".to_string(), 1.5), ("success_a".to_string(), 50.0)]);
+        let r = flatten(&WithMap {
+            first: 1,
+            m,
+            last: 2,
+        })
+        .expect("flattens");
+        assert_eq!(r.names, ["first", "score", "success_a", "last"]);
+        assert_eq!(r.cells, ["1", "1.5", "50", "2"]);
+        let empty = flatten(&WithMap::<String> {
+            first: 1,
+            m: BTreeMap::new(),
+            last: 2,
+        })
+        .expect("flattens");
+        assert_eq!(empty.names, ["first", "last"]);
+    }
+
+    #[test]
+    fn bare_values_and_compound_map_keys_are_refused() {
+        let e = flatten(&WithMap {
+            first: 1,
+            m: BTreeMap::from([(vec![1, 2], 1.0)]),
+            last: 2,
+        })
+        .expect_err("a sequence key");
+        assert!(e.to_string().contains("map key"), "{e}");
         assert!(flatten(&1.5f64).is_err());
         assert!(flatten(&vec![1, 2]).is_err());
+        assert!(flatten(&BTreeMap::from([("a", 1)])).is_err());
     }
 }

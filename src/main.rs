@@ -9,8 +9,11 @@ mod backend;
 mod checkpoint;
 mod commands;
 mod config;
+mod episode_gif;
 mod flat_record;
 mod input_error;
+mod plot;
+mod tensorboard;
 
 use std::process::ExitCode;
 
@@ -37,6 +40,22 @@ enum Command {
     Train(commands::train::Args),
     /// Environment tools: replay oracle traces, benchmark steps/s, show a level.
     Env(commands::env::Args),
+    /// Draw learning curves of one or more runs (PNG or SVG).
+    Plot(commands::plot::Args),
+    /// Evaluate a run's checkpoint on train, held-out test or chosen levels; GIFs, histograms.
+    Eval(commands::eval::Args),
+}
+
+/// Writes `text` to stdout; a reader that went away (`hra eval --json | head`) is not an error.
+pub fn print_stdout(text: &str) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(anyhow::Error::new(e).context("writing to stdout"))
+        }
+        _ => Ok(()),
+    }
 }
 
 fn main() -> ExitCode {
@@ -46,6 +65,8 @@ fn main() -> ExitCode {
         Command::Advantages(args) => commands::advantages::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Env(args) => commands::env::run(args),
+        Command::Plot(args) => commands::plot::run(args),
+        Command::Eval(args) => commands::eval::run(args),
     };
     match result {
         Ok(code) => code,

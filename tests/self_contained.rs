@@ -148,7 +148,8 @@ fn rust_path_problems(src: &str, package: &Path, dir: &Path, root: &Path) -> Vec
         let before = &src[from..at];
         let from_manifest = before.contains("CARGO_MANIFEST_DIR\"")
             && (before.trim_end().ends_with(',') || before.trim_end().ends_with(".join("));
-        let climbs = lit.split('/').any(|seg| seg == "..");
+        // A path that climbs: `../x`, `a/../../b` (a bare ".." is the range syntax of `--levels`).
+        let climbs = lit.contains('/') && lit.split('/').any(|seg| seg == "..");
         if !(from_manifest || climbs) || lit.contains('\\') {
             continue;
         }

@@ -3,4 +3,6 @@
 pub mod advantages;
 pub mod env;
 pub mod env_stats;
+pub mod eval;
+pub mod plot;
 pub mod train;

@@ -1,6 +1,7 @@
-//! `hra train CONFIG [--set path=value]… [--out DIR]`: resolve the config, write it into the run
-//! directory, train with a progress display, write `metrics.csv` (one row per update) and
-//! `summary.json`.
+//! `hra train CONFIG [--set path=value]… [--out DIR]` and `hra train --resume DIR`: resolve the
+//! config, write it into the run directory, train with a progress display, and write
+//! `metrics.csv` (one row per update), `eval.csv`, checkpoints, TensorBoard events (with
+//! `log.tensorboard`), `summary.json` and `curves.png` (docs/runs.md).
 
 use std::fs::{self, File};
 use std::io::IsTerminal;
@@ -9,11 +10,14 @@ use std::process::ExitCode;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result};
+use hra_core::sample_stats;
+use hra_envs::AchievementRates;
 use hra_ppo::{Checkpoint, PhaseTimes, PpoError, Trainer, UpdateMetrics};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::config::{self, ResolvedFacts, ResolvedRun, RunConfig};
+use crate::tensorboard::EventWriter;
 use crate::{InputError, TrainingStopped, checkpoint, flat_record};
 
 /// Arguments of `hra train`.
@@ -113,30 +117,58 @@ struct EvalRow {
     episodes: usize,
     return_mean: f64,
     return_std: f64,
-    success_rate: f64,
+    /// Episodes that reached their goal; empty for environments with achievements (Crafter),
+    /// which report `crafter_score` and `success_<achievement>` instead.
+    success_rate: Option<f64>,
     length_mean: f64,
+    #[serde(serialize_with = "AchievementRates::serialize_columns")]
+    achievements: Option<AchievementRates>,
 }
 
 impl EvalRow {
-    fn new(m: &UpdateMetrics, split: Split, episodes: &[hra_envs::EpisodeStats]) -> Self {
+    fn new(
+        m: &UpdateMetrics,
+        split: Split,
+        episodes: &[hra_envs::EpisodeStats],
+        achievement_names: Option<&'static [&'static str]>,
+    ) -> Self {
+        let returns: Vec<f64> = episodes.iter().map(|e| e.episode_return).collect();
+        let lengths: Vec<f64> = episodes.iter().map(|e| f64::from(e.length)).collect();
         let k = episodes.len().max(1) as f64;
-        let return_mean = episodes.iter().map(|e| e.episode_return).sum::<f64>() / k;
-        let var = episodes
-            .iter()
-            .map(|e| (e.episode_return - return_mean).powi(2))
-            .sum::<f64>()
-            / k;
         Self {
             update: m.update,
             global_step: m.global_step,
             split,
             episodes: episodes.len(),
-            return_mean,
-            return_std: var.sqrt(),
-            success_rate: episodes.iter().filter(|e| e.success()).count() as f64 / k,
-            length_mean: episodes.iter().map(|e| f64::from(e.length)).sum::<f64>() / k,
+            return_mean: sample_stats::mean(&returns),
+            return_std: sample_stats::std_dev(&returns),
+            success_rate: achievement_names
+                .is_none()
+                .then(|| episodes.iter().filter(|e| e.success()).count() as f64 / k),
+            length_mean: sample_stats::mean(&lengths),
+            achievements: achievement_names.map(|names| AchievementRates::of(names, episodes)),
         }
     }
+}
+
+/// Logs the numeric cells of a CSV row as TensorBoard scalars `PREFIX<column>` at `step` (empty
+/// cells, text cells and the step counters are left out).
+fn log_scalars<T: serde::Serialize>(
+    tb: &mut EventWriter,
+    step: u64,
+    prefix: &str,
+    row: &T,
+) -> Result<()> {
+    let row = flat_record::flatten(row).context("TensorBoard scalars")?;
+    let tags: Vec<(String, f64)> = row
+        .names
+        .into_iter()
+        .zip(row.cells)
+        .filter(|(name, _)| name != "update" && name != "global_step")
+        .filter_map(|(name, cell)| Some((format!("{prefix}{name}"), cell.parse().ok()?)))
+        .collect();
+    let values: Vec<(&str, f64)> = tags.iter().map(|(t, v)| (t.as_str(), *v)).collect();
+    Ok(tb.scalars(step as i64, &values)?)
 }
 
 /// The mean return for people to read: three decimals, or `-` before the first episode.
@@ -200,16 +232,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
 /// its newest checkpoint that reads back.
 fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
     let record_path = run_dir.join("config.json");
-    let text = fs::read_to_string(&record_path).map_err(|e| {
-        InputError::new(format!(
-            "--resume {}: no run here ({}: {e})",
-            run_dir.display(),
-            record_path.display()
-        ))
-    })?;
-    let record: config::RunRecord = serde_json::from_str(&text).map_err(|e| {
-        InputError::new(format!("{}: not a run record: {e}", record_path.display()))
-    })?;
+    let record = config::RunRecord::read(run_dir, "--resume")?;
     let saved = serde_json::to_value(&record.run).context("serialising the saved config")?;
     let mut value = saved.clone();
     for set in sets {
@@ -236,7 +259,7 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
             run_dir.display()
         )));
     }
-    let Some((checkpoint, path)) = latest_good_checkpoint(run_dir)? else {
+    let Some((checkpoint, path)) = checkpoint::latest_good(run_dir)? else {
         return Err(InputError::new(format!(
             "--resume {}: no readable checkpoint in {}",
             run_dir.display(),
@@ -273,17 +296,6 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         .build()
         .context("configuring the compute thread pool")?;
     pool.install(|| train_in_pool(resolved, run_dir, Some(checkpoint)))
-}
-
-/// The newest checkpoint of `run_dir` that reads back (a damaged one is reported and skipped).
-fn latest_good_checkpoint(run_dir: &Path) -> Result<Option<(Checkpoint, PathBuf)>> {
-    for (_, path) in checkpoint::list(run_dir)? {
-        match checkpoint::read(&path) {
-            Ok(c) => return Ok(Some((c, path))),
-            Err(e) => eprintln!("skipping {}: {e:#}", path.display()),
-        }
-    }
-    Ok(None)
 }
 
 /// Rewrites the CSV at `path` (if it exists) keeping the header and the complete rows whose
@@ -324,7 +336,18 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
 
     let mut csv = CsvFile::open(&run_dir.join("metrics.csv"))?;
     let mut eval_csv = CsvFile::open(&run_dir.join("eval.csv"))?;
+    let mut tensorboard = if cfg.log.tensorboard {
+        let mut writer = EventWriter::create(&run_dir.join("tb"))?;
+        if let Some(c) = &from {
+            // TensorBoard drops what the interrupted process logged after the checkpoint.
+            writer.restart(c.state.global_step as i64 + 1)?;
+        }
+        Some(writer)
+    } else {
+        None
+    };
     let train_levels = vec_env.levels;
+    let achievement_names = hra_envs::achievement_names(&cfg.env.id);
 
     let tty = std::io::stdout().is_terminal();
     let bar = if tty {
@@ -372,6 +395,9 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
             Err(e) => return Err(e).context("training update"),
         };
         csv.write(&m)?;
+        if let Some(tb) = &mut tensorboard {
+            log_scalars(tb, m.global_step, "train/", &m)?;
+        }
         let is_last = m.update == total;
         if cfg.eval.interval > 0 && (m.update % cfg.eval.interval == 0 || is_last) {
             let policy = trainer.policy();
@@ -390,13 +416,24 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
                 };
                 let episodes =
                     hra_ppo::evaluate(&policy, trainer.device(), &spec).context("evaluating")?;
-                eval_csv.write(&EvalRow::new(&m, split, &episodes))?;
+                let row = EvalRow::new(&m, split, &episodes, achievement_names);
+                eval_csv.write(&row)?;
+                if let Some(tb) = &mut tensorboard {
+                    let prefix = match split {
+                        Split::Train => "eval_train/",
+                        Split::Test => "eval_test/",
+                    };
+                    log_scalars(tb, m.global_step, prefix, &row)?;
+                }
             }
         }
         if (cfg.checkpoint.interval > 0 && m.update % cfg.checkpoint.interval == 0) || is_last {
             let c = trainer.checkpoint().context("taking a checkpoint")?;
             checkpoint::write(run_dir, &c)?;
             checkpoint::prune(run_dir, cfg.checkpoint.keep)?;
+        }
+        if let Some(tb) = &mut tensorboard {
+            tb.flush()?;
         }
         times += m.times;
         let msg = format!(
@@ -447,6 +484,10 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
     });
     let text = serde_json::to_string_pretty(&summary).context("serialising summary.json")?;
     write_atomic(&run_dir.join("summary.json"), text.as_bytes())?;
+    // The curves are for people; a run whose training succeeded does not fail over a picture.
+    if let Err(e) = crate::commands::plot::write_run_curves(run_dir) {
+        eprintln!("warning: curves.png was not drawn: {e:#}");
+    }
     println!(
         "done: {} steps in {wall:.1} s ({:.0} SPS), final return {}; run dir {}",
         last.global_step,

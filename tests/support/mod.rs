@@ -1,4 +1,25 @@
-//! Helpers shared by the root integration tests.
+//! Helpers shared by the root integration tests (each test binary uses some of them).
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+use std::process::Output;
+
+/// A fresh, empty directory `hra-TEST-test-PID-NAME` under the system's temp dir.
+pub fn scratch_dir(test: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hra-{test}-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+/// A child's stdout and stderr, for assertion messages.
+pub fn output_text(o: &Output) -> String {
+    format!(
+        "stdout:\n{}\nstderr:\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
 
 /// A CSV's rows without the wall-clock columns (`sps` and the `*_s` timings): what the same seed
 /// on the same CPU backend must reproduce.

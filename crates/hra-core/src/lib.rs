@@ -25,6 +25,7 @@
 //! | [`combine`] | HRA-Avg / HRA-Hyp (readings A and B, lower/upper Riemann) / largest / single |
 //! | [`normalize`] | advantage standardisation, the VecNormalize-style return scaler |
 //! | [`stats`] | explained variance |
+//! | [`sample_stats`] | percentiles, interquartile mean, bootstrap interval, histogram (evaluation reports) |
 //!
 //! Equations, edge cases and test vectors: `docs/algorithms.md` §4–§6 (in the repository); symbols:
 //! `docs/notation.md`.
@@ -74,6 +75,7 @@ mod error;
 pub mod gae;
 pub mod heads;
 pub mod normalize;
+pub mod sample_stats;
 pub mod stats;
 
 pub use combine::{Combiner, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};

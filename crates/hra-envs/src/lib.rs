@@ -107,6 +107,109 @@ pub trait Env: Send {
     fn as_achievements(&self) -> Option<&dyn Achievements> {
         None
     }
+    /// A picture of the current state for people (GIFs of `hra eval --gif`), if the
+    /// environment has one: MiniGrid the whole grid with the agent's view shaded, Crafter the
+    /// local view with the inventory. Not for hot paths.
+    fn render_rgb(&self) -> Option<RgbImage> {
+        None
+    }
+}
+
+/// An RGB picture: `height` rows of `width` pixels, 3 bytes each, row-major.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RgbImage {
+    /// Pixels per row.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// `width * height * 3` bytes.
+    pub pixels: Vec<u8>,
+}
+
+impl RgbImage {
+    /// The image scaled up `factor` times by repeating pixels (crisp pixel art in GIFs).
+    pub fn upscaled(&self, factor: usize) -> Self {
+        let factor = factor.max(1);
+        let (w, h) = (self.width * factor, self.height * factor);
+        let mut pixels = Vec::with_capacity(w * h * 3);
+        for row in self.pixels.chunks_exact(self.width * 3) {
+            let mut wide = Vec::with_capacity(w * 3);
+            for px in row.chunks_exact(3) {
+                for _ in 0..factor {
+                    wide.extend_from_slice(px);
+                }
+            }
+            for _ in 0..factor {
+                pixels.extend_from_slice(&wide);
+            }
+        }
+        Self {
+            width: w,
+            height: h,
+            pixels,
+        }
+    }
+}
+
+/// Per-achievement success rates of a set of episodes and their Crafter score (crafter.md §14),
+/// for environments with [`Achievements`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct AchievementRates {
+    /// The achievement names, in bit order of [`EpisodeStats::unlocked`].
+    pub names: &'static [&'static str],
+    /// % of the episodes that unlocked each achievement, in name order.
+    pub success_rates_percent: Vec<f64>,
+    /// `exp(mean_i ln(1 + s_i)) − 1` of those rates, in percent ([`crafter::crafter_score`]).
+    pub crafter_score_percent: f64,
+}
+
+impl AchievementRates {
+    /// The rates over `episodes` (all 0 for no episodes).
+    pub fn of<'a>(
+        names: &'static [&'static str],
+        episodes: impl IntoIterator<Item = &'a EpisodeStats>,
+    ) -> Self {
+        let mut unlocked = vec![0u64; names.len()];
+        let mut count = 0u64;
+        for ep in episodes {
+            count += 1;
+            for (i, n) in unlocked.iter_mut().enumerate() {
+                *n += (ep.unlocked >> i) & 1;
+            }
+        }
+        let success_rates_percent: Vec<f64> = unlocked
+            .iter()
+            .map(|&n| 100.0 * n as f64 / count.max(1) as f64)
+            .collect();
+        Self {
+            names,
+            crafter_score_percent: crafter::crafter_score(&success_rates_percent),
+            success_rates_percent,
+        }
+    }
+
+    /// The CSV columns of optional rates (`metrics.csv`, `eval.csv`), for
+    /// `#[serde(serialize_with = "AchievementRates::serialize_columns")]`: a map of
+    /// `crafter_score` and `success_<achievement>` (percent), empty for `None`, so environments
+    /// without achievements get no columns.
+    ///
+    /// # Errors
+    /// Whatever the serializer returns.
+    pub fn serialize_columns<S: serde::Serializer>(
+        rates: &Option<Self>,
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let Some(rates) = rates else {
+            return serializer.serialize_map(Some(0))?.end();
+        };
+        let mut map = serializer.serialize_map(Some(1 + rates.names.len()))?;
+        map.serialize_entry("crafter_score", &rates.crafter_score_percent)?;
+        for (name, rate) in rates.names.iter().zip(&rates.success_rates_percent) {
+            map.serialize_entry(&format!("success_{name}"), rate)?;
+        }
+        map.end()
+    }
 }
 
 /// An environment that counts achievements within an episode (Crafter, crafter.md §2, §14).
@@ -166,6 +269,15 @@ pub fn registered_ids() -> Vec<&'static str> {
     ids
 }
 
+/// The achievement names of the environment registered under `id` (bit order of
+/// [`EpisodeStats::unlocked`]), without building it; `None` for environments without
+/// achievements and for unknown ids.
+pub fn achievement_names(id: &str) -> Option<&'static [&'static str]> {
+    crafter::IDS
+        .contains(&id)
+        .then_some(&crafter::ACHIEVEMENT_NAMES[..])
+}
+
 /// The spec of the environment registered under `id` observing in `obs`, without building it
 /// (config resolution reads shapes from here).
 ///
@@ -215,4 +327,67 @@ pub fn make(id: &str, obs: ObsMode) -> Result<Box<dyn Env>, EnvError> {
         id: id.to_string(),
         known: registered_ids().join(", "),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn episode(unlocked: u64) -> EpisodeStats {
+        EpisodeStats {
+            env_index: 0,
+            level: 0,
+            episode_return: 0.0,
+            length: 1,
+            terminated: true,
+            truncated: false,
+            unlocked,
+        }
+    }
+
+    #[test]
+    fn achievement_rates_count_each_bit_per_episode() {
+        let names: &'static [&'static str] = &["a", "b", "c"];
+        let eps = [
+            episode(0b001),
+            episode(0b011),
+            episode(0b000),
+            episode(0b001),
+        ];
+        let r = AchievementRates::of(names, &eps);
+        assert_eq!(r.success_rates_percent, vec![75.0, 25.0, 0.0]);
+        let want = ((76f64.ln() + 26f64.ln() + 1f64.ln()) / 3.0).exp() - 1.0;
+        assert!((r.crafter_score_percent - want).abs() < 1e-12);
+        let none = AchievementRates::of(names, &[]);
+        assert_eq!(none.success_rates_percent, vec![0.0; 3]);
+        assert_eq!(none.crafter_score_percent, 0.0);
+    }
+
+    #[test]
+    fn upscaling_repeats_pixels() {
+        let img = RgbImage {
+            width: 2,
+            height: 1,
+            pixels: vec![1, 2, 3, 4, 5, 6],
+        };
+        let up = img.upscaled(2);
+        assert_eq!((up.width, up.height), (4, 2));
+        let row = [1, 2, 3, 1, 2, 3, 4, 5, 6, 4, 5, 6];
+        assert_eq!(up.pixels, [row, row].concat());
+    }
+
+    #[test]
+    fn every_env_renders_a_picture_of_its_size() {
+        for id in registered_ids() {
+            let env = make(id, ObsMode::Rgb).expect("registered");
+            let img = env.render_rgb().expect("every registered env renders");
+            assert_eq!(
+                achievement_names(id),
+                env.as_achievements().map(|a| a.achievement_names()),
+                "{id}"
+            );
+            assert_eq!(img.pixels.len(), img.width * img.height * 3, "{id}");
+            assert!(img.width >= 56 && img.height >= 56, "{id}");
+        }
+    }
 }

@@ -2,6 +2,7 @@
 //! environment and summarise returns and lengths, and, for environments with achievements
 //! ([`Env::as_achievements`]), success rates and the Crafter score (crafter.md §14).
 
+use hra_core::sample_stats::percentile;
 use rayon::prelude::*;
 
 use crate::crafter::{Rng, crafter_score};
@@ -55,17 +56,6 @@ pub struct Profile {
     pub length: LengthStats,
     /// Fraction of episodes that ended by termination.
     pub frac_terminated: f64,
-}
-
-/// The `q`-th percentile (0..=100) of sorted values, numpy's linear interpolation.
-pub fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q / 100.0 * (sorted.len() - 1) as f64;
-    let lo = pos.floor() as usize;
-    let hi = pos.ceil() as usize;
-    sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64)
 }
 
 /// Mixes a base seed and an index into an independent 64-bit seed (SplitMix64 finaliser).
@@ -169,15 +159,6 @@ pub fn summarize(env_id: &str, names: &[&'static str], reports: &[EpisodeReport]
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn percentile_matches_numpy_linear() {
-        let v = [1.0, 2.0, 3.0, 4.0];
-        assert_eq!(percentile(&v, 50.0), 2.5);
-        assert_eq!(percentile(&v, 0.0), 1.0);
-        assert_eq!(percentile(&v, 100.0), 4.0);
-        assert!((percentile(&v, 20.0) - 1.6).abs() < 1e-12);
-    }
 
     #[test]
     fn summary_counts_unlocks_per_episode() {

@@ -484,6 +484,14 @@ impl VecEnv {
             .map(|a| a.achievement_names())
     }
 
+    /// The picture of env `env_index`'s current state ([`Env::render_rgb`]), if it has one.
+    ///
+    /// # Panics
+    /// If `env_index >= num_envs()`.
+    pub fn render_rgb(&self, env_index: usize) -> Option<crate::RgbImage> {
+        self.slots[env_index].env.render_rgb()
+    }
+
     /// The state to continue from exactly (see [`VecEnvState`]). Finished episodes not yet
     /// drained are not part of it: drain them first.
     pub fn state(&self) -> VecEnvState {

@@ -42,6 +42,31 @@ pub fn evaluate(
     device: &Device,
     spec: &EvalSpec,
 ) -> Result<Vec<EpisodeStats>, EnvError> {
+    evaluate_observed(model, device, spec, |_| {})
+}
+
+/// What an observer of [`evaluate_observed`] sees before each step.
+pub struct EvalMoment<'a> {
+    /// The evaluation's environments, about to act.
+    pub venv: &'a VecEnv,
+    /// Per env, how many of its counted episodes have finished (the episode it is playing is
+    /// counted iff this is below its quota).
+    pub finished: &'a [usize],
+    /// Per env, how many episodes count (fixed quotas, see the [module docs](self)).
+    pub quota: &'a [usize],
+}
+
+/// [`evaluate`], calling `observe` before every step (recording GIFs: `venv.render_rgb(i)`).
+/// The observer cannot change the evaluation.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_observed(
+    model: &ActorCritic,
+    device: &Device,
+    spec: &EvalSpec,
+    mut observe: impl FnMut(EvalMoment<'_>),
+) -> Result<Vec<EpisodeStats>, EnvError> {
     let envs = spec.num_envs.clamp(1, spec.episodes.max(1));
     let mut config = VecEnvConfig::new(&spec.env_id, spec.obs, envs, spec.seed);
     config.levels = spec.levels;
@@ -56,7 +81,13 @@ pub fn evaluate(
     let (mut actions, mut logp) = (vec![0i64; envs], vec![0f32; envs]);
     let mut step_actions = vec![0usize; envs];
     let mut remaining = spec.episodes;
+    let mut finished = vec![0usize; envs];
     while remaining > 0 {
+        observe(EvalMoment {
+            venv: &venv,
+            finished: &finished,
+            quota: &quota,
+        });
         let (logits, _) = infer(model, &buffers.obs, envs, device);
         if spec.greedy {
             for (a, row) in actions.iter_mut().zip(logits.chunks_exact(num_actions)) {
@@ -78,6 +109,7 @@ pub fn evaluate(
             let i = ep.env_index;
             if played[i].len() < quota[i] {
                 played[i].push(ep);
+                finished[i] = played[i].len();
                 remaining -= 1;
             }
         }

@@ -19,7 +19,7 @@ pub use config::{
     AdvantageConfig, AdvantageField, AdvantageMode, ConfigError, GammaReadingDef, HypConfig,
     PpoConfig, PpoField, RewardScaling, RiemannRuleDef, TrainerField,
 };
-pub use evaluate::{EvalSpec, evaluate};
+pub use evaluate::{EvalMoment, EvalSpec, evaluate, evaluate_observed};
 pub use trainer::{
     Checkpoint, PhaseTimes, ResolvedTrainer, Rollout, ScalerState, Trainer, TrainerConfig,
     TrainerState, UpdateMetrics, load_policy,

@@ -14,7 +14,7 @@ use burn::optim::ModuleOptimizer;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use hra_core::{GaeInputs, ResolvedHeads, RewardScaler};
-use hra_envs::{EnvSpec, EpisodeStats, StepBuffers, VecEnv, VecEnvState};
+use hra_envs::{AchievementRates, EnvSpec, EpisodeStats, StepBuffers, VecEnv, VecEnvState};
 use hra_nets::{ActorCritic, NetConfig, ResolvedNet};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -201,6 +201,11 @@ pub struct UpdateMetrics {
     pub grad_norm: f64,
     /// Learning rate used in this update.
     pub learning_rate: f64,
+    /// For environments with achievements (Crafter), the Crafter score and per-achievement
+    /// success rates of the episode window, as the columns `crafter_score` and
+    /// `success_<achievement>` (percent); no columns for other environments.
+    #[serde(serialize_with = "AchievementRates::serialize_columns")]
+    pub achievements: Option<AchievementRates>,
     /// Where this update's wall-clock time went.
     pub times: PhaseTimes,
 }
@@ -922,6 +927,10 @@ impl Trainer {
             clip_fraction: sums.mean(sums.clip_fraction),
             grad_norm: sums.mean(sums.grad_norm),
             learning_rate: lr,
+            achievements: self
+                .venv
+                .achievement_names()
+                .map(|names| AchievementRates::of(names, &self.recent)),
             times: PhaseTimes {
                 env_s,
                 inference_s,

@@ -295,6 +295,17 @@ impl Env for Crafter {
         Some(render::render_text(&self.world))
     }
 
+    /// The 64 × 64 local view with the inventory (the RGB observation, whatever the obs mode).
+    fn render_rgb(&self) -> Option<crate::RgbImage> {
+        let mut pixels = vec![0; render::RGB_LEN];
+        render::observe_rgb(&self.world, self.seed, &mut pixels);
+        Some(crate::RgbImage {
+            width: 64,
+            height: 64,
+            pixels,
+        })
+    }
+
     fn as_achievements(&self) -> Option<&dyn Achievements> {
         Some(self)
     }

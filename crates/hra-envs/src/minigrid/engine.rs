@@ -415,4 +415,14 @@ impl Env for MiniGrid {
     fn render_text(&self) -> Option<String> {
         Some(self.ascii())
     }
+
+    /// The whole grid at 8 pixels a tile with the agent's view shaded (`env.render()`).
+    fn render_rgb(&self) -> Option<crate::RgbImage> {
+        let (height, width, pixels) = self.render_full(8, true);
+        Some(crate::RgbImage {
+            width,
+            height,
+            pixels,
+        })
+    }
 }
