@@ -35,6 +35,10 @@ pub struct RunConfig {
     pub description: String,
     /// Run seed (network init, sampling, shuffles, level draws).
     pub seed: u64,
+    /// `"ppo"` (default) or `"apdac"` (APDAC's network, `net.arch = "apdac"`, with PPO's
+    /// update; docs/algorithms.md §2).
+    #[serde(default)]
+    pub algo: Algo,
     /// Environment steps (rounded down to whole updates of `num_envs × num_steps`).
     pub total_steps: u64,
     /// `"flex"` (default CPU backend), `"ndarray"`, or `"wgpu"` (built with `--features wgpu`).
@@ -56,6 +60,17 @@ pub struct RunConfig {
     pub eval: EvalConfig,
     /// Periodic checkpoints (`checkpoints/`), for `--resume` and `hra eval`.
     pub checkpoint: CheckpointConfig,
+}
+
+/// The agent a run trains.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// PPO (hra-ppo) on the IMPALA or MiniGrid network.
+    #[default]
+    Ppo,
+    /// APDAC (hra-apdac): decoupled attention branches, PPO's joint update.
+    Apdac,
 }
 
 /// The `eval` section.
@@ -304,8 +319,16 @@ impl RunConfig {
             advantage: self.advantage.clone(),
             net: self.net.clone(),
             episode_window: self.log.episode_window,
+        };
+        let trainer = match self.algo {
+            Algo::Ppo if self.net.arch == hra_nets::Arch::Apdac => {
+                return Err(InputError::new(
+                    "net.arch: \"apdac\" is APDAC's network; set algo = \"apdac\" to train it (or pick \"impala\" for PPO)",
+                ));
+            }
+            Algo::Ppo => trainer.resolve(&spec),
+            Algo::Apdac => hra_apdac::resolve(trainer, &spec),
         }
-        .resolve(&spec)
         .map_err(|e| InputError::new(message(&e)))?;
         Ok(ResolvedRun {
             config: self,
@@ -371,6 +394,7 @@ mod tests {
         let config = serde_json::to_value(RunConfig {
             name: "x".into(),
             seed: 1,
+            algo: Algo::Ppo,
             total_steps: 1,
             backend: Backend::Flex,
             threads: 1,

@@ -200,6 +200,64 @@ fn check_run_dir(dir: &Path, o: &Output) {
     }
     assert_metrics_finite(&csv);
     assert_summary_finite(&summary);
+    let algo = cfg.get("algo").and_then(|a| a.as_str()).unwrap_or("ppo");
+    assert_eq!(
+        summary["algo"].as_str(),
+        Some(algo),
+        "summary.json names the agent"
+    );
+    assert!(summary["parameters"].as_u64().is_some_and(|p| p > 0));
+}
+
+/// APDAC on 56×56×3 MiniGrid, 7 actions, 5 heads (docs/algorithms.md §2.1): shared stages
+/// 51,360 + two branches of 47,264 + two fcs of 1568·256 + 256 + critic 256·5 + 5 + actor
+/// 256·7 + 7.
+const APDAC_56_PARAMETERS: u64 = 51_360 + 2 * 47_264 + 2 * (1568 * 256 + 256) + 1285 + 1799;
+
+#[test]
+fn apdac_runs_report_their_parameters_and_ppo_refuses_the_apdac_net() {
+    let dir = scratch("apdac-summary");
+    let o = train(&root().join("configs/tiny/multiroom-apdac.json"), &dir, &[]);
+    check_run_dir(&dir, &o);
+    let summary = read_json(&dir.join("summary.json"));
+    assert_eq!(summary["algo"], "apdac");
+    assert_eq!(summary["parameters"].as_u64(), Some(APDAC_56_PARAMETERS));
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let o = hra()
+        .current_dir(root())
+        .args([
+            "train",
+            "configs/tiny/multiroom-apdac.json",
+            "--check",
+            "--set",
+            "algo=ppo",
+        ])
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("net.arch"),
+        "{}",
+        text(&o)
+    );
+    let o = hra()
+        .current_dir(root())
+        .args([
+            "train",
+            "configs/tiny/multiroom-apdac.json",
+            "--check",
+            "--set",
+            "net.arch=impala",
+        ])
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("net.arch"),
+        "{}",
+        text(&o)
+    );
 }
 
 #[test]

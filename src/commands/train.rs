@@ -461,6 +461,8 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
     };
     let summary = json!({
         "name": cfg.name,
+        "algo": cfg.algo,
+        "parameters": trainer.model().num_params(),
         "seed": cfg.seed,
         "backend": cfg.backend,
         "threads": cfg.threads,

@@ -94,3 +94,25 @@ pub(crate) fn linear(
         bias: Some(Param::from_data(TensorData::new(bias, [d_out]), device)),
     }
 }
+
+/// A Linear `d_in → d_out` without bias (APDAC's SE layers), weights stored `[d_in, d_out]`; only
+/// the weight is drawn (PyTorch's `bias=False` layers draw nothing for a bias).
+pub(crate) fn linear_no_bias(
+    d_in: usize,
+    d_out: usize,
+    how: Init,
+    rng: &mut StdRng,
+    device: &Device,
+) -> Linear {
+    let w_out_in = match how {
+        Init::Orthogonal(gain) => init::orthogonal(rng, d_out, d_in, gain),
+        Init::RowNormalized => init::row_normalized_normal(rng, d_out, d_in),
+        Init::XavierZeroBias => init::xavier_uniform(rng, d_in * d_out, d_in, d_out, 1.0),
+        Init::TorchDefault => init::torch_default_uniform(rng, d_in * d_out, d_in),
+    };
+    let w = init::transpose(&w_out_in, d_out, d_in);
+    Linear {
+        weight: Param::from_data(TensorData::new(w, [d_in, d_out]), device),
+        bias: None,
+    }
+}

@@ -1,9 +1,15 @@
 //! Burn modules for hra (docs/algorithms.md §1.3; code map in docs/ARCHITECTURE.md).
 //!
-//! [`ActorCritic`] = a trunk ([`ImpalaTrunk`] or the rl-starter-files [`MinigridCnn`]), a
-//! [`PolicyHead`] producing categorical logits, and [`ValueHeads`] producing one value per
-//! discount γ_i (HRA: n heads on one shared trunk). Inputs are u8 HWC observations converted once
-//! to f32 times a scale, in the trunk's layout ([`ActorCritic::obs_tensor`], [`obs_to_tensor`]).
+//! [`ActorCritic`] = a trunk, a [`PolicyHead`] producing categorical logits, and [`ValueHeads`]
+//! producing one value per discount γ_i (HRA: n heads). The trunks ([`Arch`]):
+//! - [`ImpalaTrunk`] (§1.3): one feature shared by actor and critic;
+//! - the rl-starter-files [`MinigridCnn`]: likewise shared, with 64-unit tanh heads;
+//! - [`ApdacTrunk`] (§2.1, §2.3): IMPALA stages 1–2 shared, then a value branch and a policy
+//!   branch with squeeze-and-excitation attention ([`apdac`]), each with its own feature, so the
+//!   critic sees only the value branch and the actor only the policy branch.
+//!
+//! Inputs are u8 HWC observations converted once to f32 times a scale, in the trunk's layout
+//! ([`ActorCritic::obs_tensor`], [`obs_to_tensor`]).
 //!
 //! All weights are drawn on the host from a seeded RNG ([`init`]), so a model is a pure function of
 //! `(config, shapes, seed)` and identical on every backend. Burn 0.22: no backend type parameter;
@@ -11,6 +17,7 @@
 
 #![deny(missing_docs)]
 
+pub mod apdac;
 pub mod impala;
 pub mod init;
 mod layers;
@@ -26,6 +33,7 @@ use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+pub use apdac::ApdacTrunk;
 pub use impala::ImpalaTrunk;
 pub use minigrid_cnn::MinigridCnn;
 
@@ -39,17 +47,22 @@ pub enum Arch {
     Impala,
     /// rl-starter-files MiniGrid CNN with 64-unit tanh heads (the PyTorch peer's network).
     MinigridCnn,
+    /// APDAC (§2.1, §2.3): IMPALA stages 1–2 shared, then separate value and policy branches
+    /// with SE attention; `channels` must have exactly 3 entries (author `[16, 32, 32]`).
+    Apdac,
 }
 
 /// Network configuration (the `net` section of a run config).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NetConfig {
-    /// `"impala"` or `"minigrid-cnn"`.
+    /// `"impala"`, `"minigrid-cnn"` or `"apdac"`.
     pub arch: Arch,
-    /// IMPALA stage channels (author: `[16, 32, 32]`); ignored by `minigrid-cnn`.
+    /// IMPALA stage channels (author: `[16, 32, 32]`); for `apdac` exactly 3: stages 1–2, then
+    /// both branches; ignored by `minigrid-cnn`.
     pub channels: Vec<usize>,
-    /// IMPALA feature size after the fc layer (author: 256); ignored by `minigrid-cnn` (64).
+    /// IMPALA / APDAC feature size after the fc layer(s) (author: 256); ignored by
+    /// `minigrid-cnn` (64).
     pub hidden: usize,
     /// The author's in-place-ReLU residual (skip carries relu(x)), §1.3; `true` = faithful.
     pub relu_skip: bool,
@@ -145,7 +158,8 @@ impl NetConfig {
     ///
     /// # Errors
     /// A [`NetError`] naming the field: a zero size or empty channel list, a non-positive
-    /// `obs_scale`, or an observation too small for the trunk.
+    /// `obs_scale`, an observation too small for the trunk, or (`apdac`) a channel list that is
+    /// not 3 entries or whose SE blocks would have no bottleneck unit.
     pub fn resolve(
         &self,
         obs_hwc: [usize; 3],
@@ -180,6 +194,38 @@ impl NetConfig {
                     return Err(NetError::new(
                         NetField::Channels,
                         "give at least one positive channel count, e.g. [16, 32, 32]",
+                    ));
+                }
+                if self.hidden == 0 {
+                    return Err(NetError::new(
+                        NetField::Hidden,
+                        "must be at least 1 (author: 256)",
+                    ));
+                }
+            }
+            Arch::Apdac => {
+                if self.channels.len() != 3 || self.channels.contains(&0) {
+                    return Err(NetError::new(
+                        NetField::Channels,
+                        format!(
+                            "`apdac` needs exactly 3 positive channel counts (stage 1, stage 2, \
+                             branches), e.g. [16, 32, 32]; got {:?}",
+                            self.channels
+                        ),
+                    ));
+                }
+                // The SE blocks see stage 2's channels (the branch input) and the branch channels;
+                // their bottleneck is C / 8 units, rounded down.
+                if self.channels[1] < apdac::SE_REDUCTION || self.channels[2] < apdac::SE_REDUCTION
+                {
+                    return Err(NetError::new(
+                        NetField::Channels,
+                        format!(
+                            "`apdac`'s SE attention needs at least {r} channels in stage 2 and \
+                             in the branches (bottleneck C/{r}); got {:?}, e.g. use [16, 32, 32]",
+                            self.channels,
+                            r = apdac::SE_REDUCTION
+                        ),
                     ));
                 }
                 if self.hidden == 0 {
@@ -237,23 +283,44 @@ pub enum Trunk {
     Impala(ImpalaTrunk),
     /// rl-starter-files CNN.
     MinigridCnn(MinigridCnn),
+    /// APDAC: shared stages, then a value and a policy branch.
+    Apdac(ApdacTrunk),
 }
 
 impl Trunk {
     /// The layout [`Trunk::forward`] expects.
     pub fn input_layout(&self) -> InputLayout {
         match self {
-            Trunk::Impala(_) => InputLayout::Nchw,
+            Trunk::Impala(_) | Trunk::Apdac(_) => InputLayout::Nchw,
             Trunk::MinigridCnn(_) => InputLayout::PoolWindowPatches { kernel: 2 },
         }
     }
 
+    /// The actor's feature: the shared feature, or for APDAC the policy branch's (the value
+    /// branch is not computed; [`Trunk::features`] gives both).
+    ///
     /// # Shapes
-    /// `x: [B, C, H, W] (Nchw) or [B, H, W, C] (Nhwc) -> [B, F]`
+    /// `x` in [`Trunk::input_layout`] `-> [B, F]`
     pub fn forward(&self, x: Tensor<4>) -> Tensor<2> {
         match self {
             Trunk::Impala(t) => t.forward(x),
             Trunk::MinigridCnn(t) => t.forward(x),
+            Trunk::Apdac(t) => t.policy_feature(x),
+        }
+    }
+
+    /// `(actor feature, critic feature)`: the same tensor twice for the shared trunks, the policy
+    /// and the value branch's features for APDAC.
+    ///
+    /// # Shapes
+    /// `x` in [`Trunk::input_layout`] `-> ([B, F], [B, F])`
+    pub fn features(&self, x: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
+        match self {
+            Trunk::Apdac(t) => t.forward(x),
+            Trunk::Impala(_) | Trunk::MinigridCnn(_) => {
+                let h = self.forward(x); // [B, F]
+                (h.clone(), h)
+            }
         }
     }
 }
@@ -298,7 +365,8 @@ impl ValueHeads {
     }
 }
 
-/// Trunk + policy head + n value heads.
+/// Trunk + policy head + n value heads. For APDAC the trunk yields two features (policy and value
+/// branch) and each head reads its own; the heads are single Linears then.
 #[derive(Module, Debug)]
 pub struct ActorCritic {
     trunk: Trunk,
@@ -370,6 +438,46 @@ impl ResolvedNet {
                 );
                 (
                     Trunk::Impala(trunk),
+                    PolicyHead {
+                        hidden: None,
+                        out: actor,
+                    },
+                    ValueHeads {
+                        hidden: None,
+                        out: critic,
+                    },
+                )
+            }
+            Arch::Apdac => {
+                let channels = <[usize; 3]>::try_from(cfg.channels.as_slice())
+                    .expect("NetConfig::resolve checked 3 channel counts");
+                let trunk = ApdacTrunk::new(
+                    c,
+                    [h, w],
+                    channels,
+                    cfg.hidden,
+                    cfg.relu_skip,
+                    &mut rng,
+                    device,
+                );
+                // The author's order: trunk (shared, value branch, policy branch, fc_v, fc_p),
+                // critic, actor (apdac.rs module docs).
+                let critic = layers::linear(
+                    cfg.hidden,
+                    num_heads,
+                    Init::Orthogonal(1.0),
+                    &mut rng,
+                    device,
+                );
+                let actor = layers::linear(
+                    cfg.hidden,
+                    num_actions,
+                    Init::Orthogonal(0.01),
+                    &mut rng,
+                    device,
+                );
+                (
+                    Trunk::Apdac(trunk),
                     PolicyHead {
                         hidden: None,
                         out: actor,
@@ -473,6 +581,13 @@ impl ActorCritic {
         self.num_heads
     }
 
+    /// Number of trainable scalars (every float parameter; Burn's [`Module::num_params`]), e.g.
+    /// 626,256 for the author's IMPALA net and 1,199,088 for APDAC on 64×64×3 with 15 actions and
+    /// one head.
+    pub fn num_params(&self) -> usize {
+        Module::num_params(self)
+    }
+
     /// The same network with a constant critic: every head outputs `value` for every input (zero
     /// output weights, bias = `value`). The constant-value critic of the analytic tests (docs/ARCHITECTURE.md, "Tests").
     pub fn with_constant_values(mut self, value: f32) -> Self {
@@ -493,9 +608,10 @@ impl ActorCritic {
     /// # Shapes
     /// `obs` in [`ActorCritic::input_layout`] (e.g. `[B, C, H, W]`) `-> (logits [B, A], values [B, H])`
     pub fn forward(&self, obs: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
-        let h = self.trunk.forward(obs); // [B, F]
-        let logits = self.policy.forward(h.clone()); // [B, A]
-        let values = self.values.forward(h); // [B, H]
+        // Shared trunks: one feature, cloned (a handle, not a copy); APDAC: one per branch.
+        let (h_policy, h_value) = self.trunk.features(obs); // [B, F] each
+        let logits = self.policy.forward(h_policy); // [B, A]
+        let values = self.values.forward(h_value); // [B, H]
         (logits, values)
     }
 }
@@ -552,5 +668,7 @@ pub fn obs_to_tensor(
     }
 }
 
+#[cfg(test)]
+mod apdac_tests;
 #[cfg(test)]
 mod tests;

@@ -256,3 +256,66 @@ fn channels_last_minigrid_cnn_equals_the_nchw_reference() {
         }
     }
 }
+
+/// FNV-1a over the bit patterns of every parameter (visit order, with shapes) of a network.
+fn weight_fingerprint(net: &ActorCritic) -> u64 {
+    let mut c = Collect(Vec::new());
+    net.visit(&mut c);
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |x: u64| {
+        for b in x.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x100_0000_01b3);
+        }
+    };
+    for (shape, values) in &c.0 {
+        for &d in shape {
+            eat(d as u64);
+        }
+        for v in values {
+            eat(v.to_bits() as u64);
+        }
+    }
+    h
+}
+
+#[test]
+fn impala_and_minigrid_cnn_weights_are_golden() {
+    // Recorded before the APDAC net was added: adding an architecture must not move a single bit
+    // of the existing ones (same seed → same weights). Weights are drawn on the host, so their
+    // fingerprints are exact on every machine; outputs go through the backend's kernels, so they
+    // are compared with a tolerance.
+    let d = flex();
+    let minigrid = NetConfig {
+        arch: Arch::MinigridCnn,
+        obs_scale: 0.1,
+        ..impala()
+    };
+    let fingerprint = |cfg: &NetConfig, hwc, actions, heads, seed| {
+        weight_fingerprint(&ActorCritic::new(cfg, hwc, actions, heads, seed, &d).expect("net"))
+    };
+    assert_eq!(
+        fingerprint(&impala(), [64, 64, 3], 15, 1, 7),
+        0x42c9_55d5_e0da_6ab5
+    );
+    assert_eq!(
+        fingerprint(&impala(), [7, 7, 3], 7, 5, 3),
+        0x8dc4_80fb_a314_ffa0
+    );
+    assert_eq!(
+        fingerprint(&minigrid, [7, 7, 3], 7, 5, 3),
+        0x2a49_4779_fec6_d76d
+    );
+    const OUT_BITS: [u32; 20] = [
+        3090879457, 3087016441, 901233521, 930360616, 3079132450, 3087622245, 915782495,
+        3088840204, 3084307872, 914210902, 934435644, 3064785478, 3088842117, 902395170, 999585455,
+        3146668240, 1008818053, 999153781, 3146489138, 1008006863,
+    ];
+    let (l, v) = logits_of(5, &d);
+    let got: Vec<f32> = l.into_iter().chain(v).collect();
+    assert_eq!(got.len(), OUT_BITS.len());
+    for (a, bits) in got.iter().zip(OUT_BITS) {
+        let b = f32::from_bits(bits);
+        assert!((a - b).abs() <= 1e-4 * b.abs() + 1e-10, "{a} vs {b}");
+    }
+}

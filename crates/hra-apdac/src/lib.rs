@@ -1,0 +1,123 @@
+//! APDAC and APDAC-HRA (docs/algorithms.md §1.6, §2).
+//!
+//! APDAC decouples the policy and the value function in the *network*: IMPALA stages 1–2 are
+//! shared, then a value branch and a policy branch, each an IMPALA stage 3 with
+//! squeeze-and-excitation attention and its own fc ([`hra_nets::Arch::Apdac`], §2.1). Its *update*
+//! is PPO's (§1.6, §2.2): the same joint loss (clipped surrogate + 0.5 · clipped value loss −
+//! 0.01 · entropy), one Adam over all parameters, the same global gradient-norm clip and
+//! minibatch schedule — no extra value epochs, no advantage head, no order classifier (those are
+//! DAAC's and IDAAC's). The value loss reaches the shared stages through the value branch only and
+//! the policy loss through the policy branch only, because that is where the network routes them.
+//!
+//! So this crate does not keep a second copy of the training loop: an APDAC run is
+//! [`hra_ppo::Trainer`]'s numbered phases (collect, advantages, update epochs, log) on the APDAC
+//! network, with every advantage mode PPO has (`ppo`, `hra-avg`, `hra-hyp`,
+//! `multi-horizon-aux`; §2.3: one value per head, GAE per head, per-head clipped value losses),
+//! and the same evaluation and checkpoints. What is APDAC's own lives here:
+//!
+//! * [`apdac_defaults`]: the hyper-parameters of NasikNafi/apdac as launched (§2.2): 64 envs ×
+//!   256 steps, 8 minibatches, **1 epoch**, γ = 0.999 as the top head, k = 0.025 for HRA-Hyp;
+//! * [`resolve`]: the check that an APDAC run trains the APDAC network, then the trainer's own
+//!   resolution, giving the [`ResolvedTrainer`] that [`ApdacTrainer::new`] trains.
+//!
+//! ```no_run
+//! use burn::prelude::*;
+//! use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
+//!
+//! let mut cfg = hra_apdac::apdac_defaults();
+//! cfg.total_steps = 64 * 256 * 10;
+//! let venv = VecEnv::new(&VecEnvConfig::new("Crafter-v1", ObsMode::Rgb, 64, 1))?;
+//! let resolved = hra_apdac::resolve(cfg, venv.spec())?;
+//! let mut trainer = hra_apdac::ApdacTrainer::new(resolved, venv, Device::flex())?;
+//! while trainer.updates_done() < trainer.total_updates() {
+//!     let m = trainer.update()?;
+//!     println!("{} {:?}", m.global_step, m.episode_return);
+//! }
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![deny(missing_docs)]
+
+use hra_envs::EnvSpec;
+use hra_nets::{Arch, NetConfig, NetField};
+use hra_ppo::{
+    AdvantageConfig, AdvantageMode, ConfigError, HypConfig, PpoConfig, RewardScaling,
+    TrainerConfig, TrainerField,
+};
+
+pub use hra_ppo::ResolvedTrainer;
+
+/// The APDAC trainer: PPO's training loop on the APDAC network (see the [crate docs](crate)).
+pub type ApdacTrainer = hra_ppo::Trainer;
+
+/// APDAC's discount, the top of its head family (NasikNafi/apdac, §1.6).
+pub const APDAC_GAMMA: f64 = 0.999;
+/// HRA-Hyp's exponent on APDAC (the paper, §2.3).
+pub const APDAC_HYP_K: f64 = 0.025;
+
+/// NasikNafi/apdac's hyper-parameters as launched (§2.2), with HRA-Avg over the paper's γ list
+/// that tops out at APDAC's 0.999 (`[0.85, 0.90, 0.95, 0.975, 0.999]`, §4.3) and HRA-Hyp's
+/// k = 0.025; the APDAC network on Procgen-sized 64×64 RGB (IMPALA channels 16, 32, 32; 256
+/// hidden; pixels / 255).
+///
+/// | field | value |
+/// |---|---|
+/// | envs × steps | 64 × 256 |
+/// | epochs × minibatches | 1 × 8 (PPO is launched with 3 epochs) |
+/// | Adam | lr 5e-4, eps 1e-5, constant |
+/// | clip, value clip, coefficients | 0.2, on, vf 0.5, entropy 0.01 |
+/// | global grad norm | 0.5 |
+/// | λ | 0.95 |
+/// | reward normalisation | on, γ 0.999, clip ±10 (Procgen's; the MiniGrid and Crafter configs use ±1, §1.7) |
+pub fn apdac_defaults() -> TrainerConfig {
+    TrainerConfig {
+        seed: 1,
+        total_steps: 25_000_000,
+        ppo: PpoConfig {
+            num_envs: 64,
+            num_steps: 256,
+            epochs: 1,
+            minibatches: 8,
+            reward_scaling: RewardScaling {
+                enabled: true,
+                gamma: APDAC_GAMMA,
+                clip: 10.0,
+                epsilon: 1e-8,
+            },
+            ..PpoConfig::default()
+        },
+        advantage: AdvantageConfig {
+            mode: AdvantageMode::HraAvg,
+            gammas: vec![0.85, 0.9, 0.95, 0.975, APDAC_GAMMA],
+            hyp: HypConfig {
+                k: APDAC_HYP_K,
+                ..HypConfig::default()
+            },
+        },
+        net: NetConfig {
+            arch: Arch::Apdac,
+            obs_scale: 1.0 / 255.0,
+            ..NetConfig::default()
+        },
+        episode_window: 100,
+    }
+}
+
+/// Resolves an APDAC run: the network must be APDAC's (`net.arch = "apdac"`), then everything
+/// [`TrainerConfig::resolve`] checks.
+///
+/// # Errors
+/// A [`ConfigError`] naming the field: another architecture under APDAC, or any error of
+/// [`TrainerConfig::resolve`].
+pub fn resolve(cfg: TrainerConfig, env: &EnvSpec) -> Result<ResolvedTrainer, ConfigError> {
+    if cfg.net.arch != Arch::Apdac {
+        return Err(ConfigError {
+            field: TrainerField::Net(NetField::Arch),
+            problem: format!(
+                "APDAC trains its own network, not {:?}; set net.arch = \"apdac\" (or algo = \"ppo\")",
+                cfg.net.arch
+            ),
+        });
+    }
+    cfg.resolve(env)
+}

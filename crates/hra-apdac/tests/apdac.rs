@@ -1,0 +1,153 @@
+//! APDAC end to end on the trainer: its defaults are §2.2's, it refuses another network, every
+//! advantage mode trains with per-head value losses, the same seed gives the same run, and a
+//! checkpoint resumes exactly (the SE layers' Adam moments included).
+
+use burn::prelude::*;
+use hra_apdac::{APDAC_GAMMA, APDAC_HYP_K, ApdacTrainer, apdac_defaults, resolve};
+use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
+use hra_nets::{Arch, NetField};
+use hra_ppo::{AdvantageMode, TrainerConfig, TrainerField, UpdateMetrics};
+
+const ENV: &str = "MiniGrid-MultiRoom-N2-S4-v0";
+const ENVS: usize = 2;
+
+/// APDAC's defaults shrunk to a smoke test: 2 envs × 8 steps, 2 minibatches, 56×56 RGB.
+fn small(mode: AdvantageMode, seed: u64) -> TrainerConfig {
+    let mut cfg = apdac_defaults();
+    cfg.seed = seed;
+    cfg.total_steps = 3 * 16;
+    cfg.ppo.num_envs = ENVS;
+    cfg.ppo.num_steps = 8;
+    cfg.ppo.minibatches = 2;
+    cfg.advantage.mode = mode;
+    if mode == AdvantageMode::Ppo {
+        cfg.advantage.gammas = vec![APDAC_GAMMA];
+    }
+    cfg
+}
+
+fn venv(seed: u64) -> VecEnv {
+    VecEnv::new(&VecEnvConfig::new(ENV, ObsMode::Rgb, ENVS, seed)).expect("envs")
+}
+
+fn trainer(cfg: TrainerConfig, device: Device) -> ApdacTrainer {
+    let venv = venv(cfg.seed);
+    let resolved = resolve(cfg, venv.spec()).expect("resolves");
+    ApdacTrainer::new(resolved, venv, device).expect("trainer")
+}
+
+/// Every metric that does not depend on the wall clock.
+fn deterministic(m: &UpdateMetrics) -> String {
+    format!(
+        "{} {} {} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
+        m.update,
+        m.global_step,
+        m.episodes,
+        m.episode_return,
+        m.policy_loss,
+        m.value_loss,
+        m.entropy,
+        m.value_loss_per_head,
+        m.explained_variance,
+        m.approx_kl,
+        m.clip_fraction,
+        m.grad_norm,
+        m.learning_rate
+    )
+}
+
+#[test]
+fn defaults_are_apdac_as_launched() {
+    let cfg = apdac_defaults();
+    let p = &cfg.ppo;
+    assert_eq!(
+        (p.num_envs, p.num_steps, p.epochs, p.minibatches),
+        (64, 256, 1, 8)
+    );
+    assert_eq!(
+        (p.learning_rate, p.adam_eps, p.anneal_lr),
+        (5e-4, 1e-5, false)
+    );
+    assert_eq!(
+        (p.clip_coef, p.clip_value_loss, p.vf_coef, p.ent_coef),
+        (0.2, true, 0.5, 0.01)
+    );
+    assert_eq!((p.max_grad_norm, p.gae_lambda), (0.5, 0.95));
+    assert_eq!(p.reward_scaling.gamma, APDAC_GAMMA);
+    assert_eq!(cfg.advantage.gammas.last(), Some(&0.999));
+    assert_eq!(cfg.advantage.hyp.k, APDAC_HYP_K);
+    assert_eq!(APDAC_HYP_K, 0.025);
+    assert_eq!(cfg.net.arch, Arch::Apdac);
+    assert_eq!(cfg.net.channels, [16, 32, 32]);
+    assert_eq!(cfg.net.hidden, 256);
+}
+
+#[test]
+fn another_network_is_refused_by_field() {
+    let mut cfg = small(AdvantageMode::HraAvg, 1);
+    cfg.net.arch = Arch::Impala;
+    let e = resolve(cfg, venv(1).spec()).expect_err("impala under APDAC");
+    assert_eq!(e.field, TrainerField::Net(NetField::Arch));
+    assert!(e.problem.contains("net.arch = \"apdac\""), "{}", e.problem);
+}
+
+#[test]
+fn every_advantage_mode_trains_with_per_head_value_losses() {
+    for mode in [
+        AdvantageMode::Ppo,
+        AdvantageMode::HraAvg,
+        AdvantageMode::HraHyp,
+        AdvantageMode::MultiHorizonAux,
+    ] {
+        let heads = if mode == AdvantageMode::Ppo { 1 } else { 5 };
+        let mut t = trainer(small(mode, 1), Device::flex());
+        assert_eq!(t.model().num_heads(), heads);
+        for _ in 0..2 {
+            let m = t.update().expect("update");
+            assert_eq!(m.value_loss_per_head.len(), heads, "{mode:?}");
+            for v in [m.policy_loss, m.value_loss, m.entropy, m.grad_norm] {
+                assert!(v.is_finite(), "{mode:?}: {m:?}");
+            }
+            let mean = m.value_loss_per_head.iter().sum::<f64>() / heads as f64;
+            assert!(
+                (mean - m.value_loss).abs() <= 1e-6 * (1.0 + mean.abs()),
+                "{mode:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_run_other_seed_other_run() {
+    let run = |seed| {
+        let mut t = trainer(small(AdvantageMode::HraHyp, seed), Device::flex());
+        (0..2)
+            .map(|_| deterministic(&t.update().expect("update")))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run(3), run(3));
+    assert_ne!(run(3), run(4));
+}
+
+#[test]
+#[allow(deprecated)] // ndarray is deprecated upstream; supported on purpose.
+fn trains_on_ndarray_too() {
+    let mut t = trainer(small(AdvantageMode::HraAvg, 1), Device::ndarray());
+    let m = t.update().expect("update");
+    assert!(m.policy_loss.is_finite() && m.value_loss.is_finite());
+}
+
+#[test]
+fn a_checkpoint_resumes_exactly() {
+    let cfg = small(AdvantageMode::HraHyp, 5);
+    let mut straight = trainer(cfg.clone(), Device::flex());
+    straight.update().expect("update 1");
+    let checkpoint = straight.checkpoint().expect("checkpoint");
+    let want = deterministic(&straight.update().expect("update 2"));
+
+    let venv = venv(cfg.seed);
+    let resolved = resolve(cfg, venv.spec()).expect("resolves");
+    let mut resumed =
+        ApdacTrainer::resume(resolved, venv, Device::flex(), &checkpoint).expect("resumes");
+    assert_eq!(deterministic(&resumed.update().expect("update 2")), want);
+}
