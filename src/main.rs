@@ -42,6 +42,8 @@ enum Command {
     Env(commands::env::Args),
     /// Draw learning curves of one or more runs (PNG or SVG).
     Plot(commands::plot::Args),
+    /// Measure a network's training-step or inference speed on this machine.
+    Bench(commands::bench::Args),
     /// Evaluate a run's checkpoint on train, held-out test or chosen levels; GIFs, histograms.
     Eval(commands::eval::Args),
 }
@@ -67,6 +69,7 @@ fn main() -> ExitCode {
         Command::Env(args) => commands::env::run(args),
         Command::Plot(args) => commands::plot::run(args),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Bench(args) => commands::bench::run(args),
     };
     match result {
         Ok(code) => code,

@@ -1,6 +1,7 @@
 //! One module per `hra` subcommand.
 
 pub mod advantages;
+pub mod bench;
 pub mod env;
 pub mod env_stats;
 pub mod eval;

@@ -4,6 +4,7 @@
 //! * [`clip`]: global gradient-norm clipping over all parameters (Burn's is per tensor).
 //! * [`mod@evaluate`]: play whole episodes on a level set with a policy, apart from training.
 //! * [`trainer`]: time-major rollout storage and the training loop in numbered phases.
+//! * [`throughput`]: the training step and rollout inference of a network, timed (`hra bench`).
 //! * [`config`]: the `ppo` and `advantage` config sections and the typed [`ConfigError`];
 //!   [`TrainerConfig::resolve`] checks a config once into a [`ResolvedTrainer`].
 
@@ -13,6 +14,7 @@ pub mod clip;
 pub mod config;
 pub mod evaluate;
 pub mod losses;
+pub mod throughput;
 pub mod trainer;
 
 pub use config::{

@@ -1,0 +1,201 @@
+//! `hra bench train-step|infer --net impala|apdac|minigrid-cnn --size S --batch B --heads H
+//! --threads T [--backend B] [--json]`: how fast this machine runs a network as PPO uses it
+//! ([`hra_ppo::throughput`]): samples per second (the median of timed blocks) and, for the
+//! training step, where its time goes (forward + loss, backward, clipping, Adam).
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use hra_core::sample_stats;
+use hra_nets::{Arch, NetConfig};
+use hra_ppo::throughput::{Inference, StepPhases, TrainStep, Workload, time_blocks};
+use serde_json::json;
+
+use crate::InputError;
+use crate::backend::{self, Backend};
+
+/// Arguments of `hra bench`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    #[command(subcommand)]
+    what: What,
+}
+
+#[derive(clap::Subcommand, Debug)]
+enum What {
+    /// One PPO minibatch step: forward, loss, backward, global clipping, Adam.
+    TrainStep(Settings),
+    /// Rollout inference: the forward pass without autodiff, outputs read back.
+    Infer(Settings),
+}
+
+/// The workload and how to time it.
+#[derive(clap::Args, Debug)]
+struct Settings {
+    /// Network: impala, apdac or minigrid-cnn.
+    #[arg(long, default_value = "impala")]
+    net: String,
+    /// Observation side: S×S×3 (64 Procgen/Crafter, 56 MiniGrid RGB, 7 MiniGrid symbolic).
+    #[arg(long, default_value_t = 64)]
+    size: usize,
+    /// Samples per step (default: 256 for train-step, 64 for infer).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Value heads.
+    #[arg(long, default_value_t = 5)]
+    heads: usize,
+    /// Actions (logits): 15 Procgen, 17 Crafter, 7 MiniGrid.
+    #[arg(long, default_value_t = 15)]
+    actions: usize,
+    /// Compute threads (the rayon pool the CPU backends split ops on).
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
+    /// Backend: flex, ndarray or wgpu.
+    #[arg(long, default_value = "flex")]
+    backend: String,
+    /// Timed blocks; the reported speed is their median.
+    #[arg(long, default_value_t = 5)]
+    blocks: usize,
+    /// Each block repeats the step for at least this many seconds.
+    #[arg(long, default_value_t = 2.0)]
+    block_secs: f64,
+    /// Print one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `hra bench`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    let (name, settings) = match &args.what {
+        What::TrainStep(s) => ("train-step", s),
+        What::Infer(s) => ("infer", s),
+    };
+    let arch: Arch = serde_json::from_value(serde_json::Value::String(settings.net.clone()))
+        .map_err(|_| {
+            InputError::new(format!(
+                "--net {}: unknown network; use impala, apdac or minigrid-cnn",
+                settings.net
+            ))
+        })?;
+    let backend: Backend = serde_json::from_value(serde_json::Value::String(
+        settings.backend.clone(),
+    ))
+    .map_err(|_| {
+        InputError::new(format!(
+            "--backend {}: unknown backend; use one of {}",
+            settings.backend,
+            backend::compiled().join(", ")
+        ))
+    })?;
+    let device = backend::device(backend).map_err(InputError::new)?;
+    for (flag, v) in [
+        ("--size", settings.size),
+        ("--heads", settings.heads),
+        ("--actions", settings.actions),
+        ("--blocks", settings.blocks),
+        ("--threads", settings.threads),
+    ] {
+        if v == 0 {
+            return Err(InputError::new(format!("{flag} 0: must be at least 1")));
+        }
+    }
+    let batch = settings
+        .batch
+        .unwrap_or(if name == "infer" { 64 } else { 256 });
+    if batch == 0 {
+        return Err(InputError::new("--batch 0: must be at least 1"));
+    }
+    let workload = Workload {
+        net: NetConfig {
+            arch,
+            obs_scale: 1.0 / 255.0,
+            ..NetConfig::default()
+        },
+        obs_hwc: [settings.size, settings.size, 3],
+        actions: settings.actions,
+        heads: settings.heads,
+        batch,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(settings.threads)
+        .build()
+        .context("configuring the compute thread pool")?;
+    let bad_net = |e: hra_nets::NetError| InputError::new(format!("--net {}: {e}", settings.net));
+    let (seconds, phases, parameters) = pool.install(|| -> Result<_> {
+        Ok(match name {
+            "train-step" => {
+                let mut step = TrainStep::new(&workload, &device).map_err(bad_net)?;
+                let parameters = step.num_params();
+                let mut phases = StepPhases::default();
+                let mut warm = StepPhases::default();
+                step.run(&mut warm);
+                let seconds = time_blocks(0, settings.blocks, settings.block_secs, || {
+                    step.run(&mut phases)
+                });
+                (seconds, Some(phases), parameters)
+            }
+            _ => {
+                let mut infer = Inference::new(&workload, &device).map_err(bad_net)?;
+                let parameters = infer.num_params();
+                let seconds = time_blocks(1, settings.blocks, settings.block_secs, || infer.run());
+                (seconds, None, parameters)
+            }
+        })
+    })?;
+    let mut per_block: Vec<f64> = seconds.iter().map(|s| batch as f64 / s).collect();
+    let blocks_in_order = per_block.clone();
+    per_block.sort_by(f64::total_cmp);
+    let samples_per_s = sample_stats::percentile(&per_block, 50.0);
+    let split = phases.map(|p| {
+        let total = p.total_s().max(f64::MIN_POSITIVE);
+        json!({
+            "forward_loss": 100.0 * p.forward_loss_s / total,
+            "backward": 100.0 * p.backward_s / total,
+            "clip": 100.0 * p.clip_s / total,
+            "adam": 100.0 * p.adam_s / total,
+        })
+    });
+    let report = json!({
+        "bench": name,
+        "net": settings.net,
+        "size": settings.size,
+        "batch": batch,
+        "heads": settings.heads,
+        "actions": settings.actions,
+        "threads": settings.threads,
+        "backend": backend,
+        "parameters": parameters,
+        "blocks": settings.blocks,
+        "samples_per_s": samples_per_s,
+        "samples_per_s_blocks": blocks_in_order,
+        "ms_per_step": 1e3 * batch as f64 / samples_per_s,
+        "phases_percent": split,
+    });
+    let text = if settings.json {
+        serde_json::to_string_pretty(&report).context("serialising the report")? + "\n"
+    } else {
+        let split = phases.map_or_else(String::new, |p| {
+            let total = p.total_s().max(f64::MIN_POSITIVE);
+            format!(
+                "; forward+loss {:.0} %, backward {:.0} %, clip {:.0} %, adam {:.0} %",
+                100.0 * p.forward_loss_s / total,
+                100.0 * p.backward_s / total,
+                100.0 * p.clip_s / total,
+                100.0 * p.adam_s / total
+            )
+        });
+        format!(
+            "{name} {} {}x{}x3 batch {batch} heads {} on {backend} ({} threads): {samples_per_s:.1} samples/s (median of {} blocks, {:.1}–{:.1}){split}\n",
+            settings.net,
+            settings.size,
+            settings.size,
+            settings.heads,
+            settings.threads,
+            settings.blocks,
+            per_block.first().copied().unwrap_or(f64::NAN),
+            per_block.last().copied().unwrap_or(f64::NAN),
+        )
+    };
+    crate::print_stdout(&text)?;
+    Ok(ExitCode::SUCCESS)
+}

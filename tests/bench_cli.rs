@@ -1,0 +1,114 @@
+//! `hra bench`: the training step and inference of each network print a JSON report with the
+//! speed (the median of the timed blocks), every block, the phase split and the settings; bad
+//! arguments exit 2 with one line naming the flag.
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+mod support;
+
+fn hra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hra"))
+        .arg("bench")
+        .args(args)
+        .output()
+        .expect("hra bench runs")
+}
+
+fn report(args: &[&str]) -> Value {
+    let o = hra(args);
+    assert!(o.status.success(), "{}", support::output_text(&o));
+    serde_json::from_slice(&o.stdout).expect("one JSON object")
+}
+
+#[test]
+fn train_step_reports_speed_blocks_and_phases() {
+    let r = report(&[
+        "train-step",
+        "--net",
+        "minigrid-cnn",
+        "--size",
+        "7",
+        "--batch",
+        "8",
+        "--heads",
+        "2",
+        "--actions",
+        "7",
+        "--blocks",
+        "3",
+        "--block-secs",
+        "0",
+        "--json",
+    ]);
+    assert_eq!(
+        (r["bench"].as_str(), r["batch"].as_u64()),
+        (Some("train-step"), Some(8))
+    );
+    let blocks: Vec<f64> = r["samples_per_s_blocks"]
+        .as_array()
+        .expect("blocks")
+        .iter()
+        .filter_map(Value::as_f64)
+        .collect();
+    assert_eq!(blocks.len(), 3);
+    let mut sorted = blocks.clone();
+    sorted.sort_by(f64::total_cmp);
+    assert_eq!(
+        r["samples_per_s"].as_f64(),
+        Some(sorted[1]),
+        "the median block"
+    );
+    let p = &r["phases_percent"];
+    let sum: f64 = ["forward_loss", "backward", "clip", "adam"]
+        .iter()
+        .map(|k| p[k].as_f64().expect("phase"))
+        .sum();
+    assert!((sum - 100.0).abs() < 1e-6, "{p}");
+    assert!(r["parameters"].as_u64().is_some_and(|n| n > 0));
+}
+
+#[test]
+fn inference_of_each_pixel_network() {
+    for net in ["impala", "apdac"] {
+        let r = report(&[
+            "infer",
+            "--net",
+            net,
+            "--size",
+            "16",
+            "--batch",
+            "2",
+            "--blocks",
+            "1",
+            "--block-secs",
+            "0",
+            "--json",
+        ]);
+        assert_eq!(r["net"], net);
+        assert!(r["samples_per_s"].as_f64().is_some_and(|s| s > 0.0));
+        assert!(r["phases_percent"].is_null());
+    }
+}
+
+#[test]
+fn bad_arguments_name_the_flag() {
+    for (args, needle) in [
+        (vec!["train-step", "--net", "resnet"], "--net resnet"),
+        (vec!["train-step", "--batch", "0"], "--batch 0"),
+        (vec!["infer", "--backend", "tpu"], "--backend tpu"),
+        (vec!["infer", "--heads", "0"], "--heads 0"),
+    ] {
+        let o = hra(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            support::output_text(&o)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{err}");
+    }
+}
