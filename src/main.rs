@@ -46,6 +46,8 @@ enum Command {
     Bench(commands::bench::Args),
     /// Evaluate a run's checkpoint on train, held-out test or chosen levels; GIFs, histograms.
     Eval(commands::eval::Args),
+    /// Aggregate scores over runs and tasks with rliable's statistics (IQM, mean, median, optimality gap, probability of improvement, performance profiles).
+    Report(commands::report::Args),
 }
 
 /// Writes `text` to stdout; a reader that went away (`hra eval --json | head`) is not an error.
@@ -70,6 +72,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => commands::plot::run(args),
         Command::Eval(args) => commands::eval::run(args),
         Command::Bench(args) => commands::bench::run(args),
+        Command::Report(args) => commands::report::run(args),
     };
     match result {
         Ok(code) => code,

@@ -375,6 +375,8 @@ struct GifWatch {
     episodes: usize,
     max_frames: usize,
     seen_finished: usize,
+    /// Episodes the GIF can hold: `--gif-episodes`, at most env 0's quota.
+    recordable: usize,
     error: Option<anyhow::Error>,
     cut: bool,
 }
@@ -387,6 +389,7 @@ impl GifWatch {
             episodes: args.gif_episodes.max(1),
             max_frames: args.gif_max_frames.max(1),
             seen_finished: 0,
+            recordable: 0,
             error: None,
             cut: false,
         }
@@ -395,6 +398,7 @@ impl GifWatch {
     fn observe(&mut self, moment: &EvalMoment<'_>) {
         let finished = moment.finished[0];
         let wanted = self.episodes.min(moment.quota[0]);
+        self.recordable = wanted;
         if self.error.is_some() || finished >= wanted {
             return;
         }
@@ -417,15 +421,17 @@ impl GifWatch {
             return Err(e);
         }
         let frames = self.recorder.finish()?;
-        eprintln!(
-            "wrote {} ({frames} frames{})",
-            self.path.display(),
-            if self.cut {
-                ", cut at --gif-max-frames"
-            } else {
-                ""
-            }
-        );
+        let what = if self.cut {
+            format!("{frames} frames, cut at --gif-max-frames")
+        } else if self.recordable < self.episodes {
+            format!(
+                "{} episodes, {frames} frames; the first env plays only {} episodes, raise --episodes for more",
+                self.recordable, self.recordable
+            )
+        } else {
+            format!("{} episodes, {frames} frames", self.recordable)
+        };
+        eprintln!("wrote {} ({what})", self.path.display());
         Ok(())
     }
 }

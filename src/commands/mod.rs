@@ -6,4 +6,5 @@ pub mod env;
 pub mod env_stats;
 pub mod eval;
 pub mod plot;
+pub mod report;
 pub mod train;

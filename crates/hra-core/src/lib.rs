@@ -26,6 +26,7 @@
 //! | [`normalize`] | advantage standardisation, the VecNormalize-style return scaler |
 //! | [`stats`] | explained variance |
 //! | [`sample_stats`] | percentiles, interquartile mean, bootstrap interval, histogram (evaluation reports) |
+//! | [`aggregate_metrics`] | rliable's aggregates over runs × tasks: mean, median, IQM, optimality gap, probability of improvement, performance profiles, stratified-bootstrap intervals |
 //!
 //! Equations, edge cases and test vectors: `docs/algorithms.md` §4–§6 (in the repository); symbols:
 //! `docs/notation.md`.
@@ -70,6 +71,7 @@
 
 #![deny(missing_docs)]
 
+pub mod aggregate_metrics;
 pub mod combine;
 mod error;
 pub mod gae;
