@@ -7,4 +7,5 @@ pub mod env_stats;
 pub mod eval;
 pub mod plot;
 pub mod report;
+pub mod report_runs;
 pub mod train;

@@ -8,6 +8,9 @@
 //! optimality_gap: {point, ci95}}}, probability_of_improvement: {"A>B": {point, ci95}},
 //! performance_profiles: {ALGO: {taus, fraction, ci95_low, ci95_high}}, reps, seed}`, algorithms
 //! in the file's order. Bad input is an [`InputError`] naming the field, exit code 2.
+//!
+//! The other entry point, `hra report RUN_DIR...`, reads run directories of `hra train`
+//! instead ([`super::report_runs`]); exactly one of `--scores` and run directories is given.
 //! docs/report.md states every definition.
 
 use std::fmt::{self, Write as _};
@@ -33,7 +36,21 @@ const DEFAULT_REPS: usize = 50_000;
 pub struct Args {
     /// JSON file: {"tasks": [...], "scores": {ALGO: [[score per task] per run]}, "reps": N}.
     #[arg(long, value_name = "FILE.json")]
-    scores: PathBuf,
+    scores: Option<PathBuf>,
+    /// Run directories of `hra train` (instead of --scores): each scores its last held-out test
+    /// return under the label ALGO/ADVANTAGE-MODE, on the task env.id.
+    #[arg(value_name = "RUN_DIR")]
+    runs: Vec<PathBuf>,
+    /// With run directories: min-max normalise each task's returns,
+    /// `minmax:TASK=LOW..HIGH[,TASK=LOW..HIGH…]` (every task listed).
+    #[arg(long, value_name = "SPEC", conflicts_with = "baseline")]
+    normalize: Option<String>,
+    /// With run directories: divide each task's returns by this label's mean return on it.
+    #[arg(long, value_name = "LABEL")]
+    baseline: Option<String>,
+    /// With run directories: also write DIR/report.json, DIR/report.md and DIR/aggregates.png.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
     /// Bootstrap resamples (default: the file's reps, else 50000).
     #[arg(long)]
     reps: Option<usize>,
@@ -47,12 +64,44 @@ pub struct Args {
 
 /// Runs `hra report`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let input = read_input(&args.scores)?;
-    let reps = match args.reps {
-        Some(0) => return Err(InputError::new("--reps 0: must be at least 1")),
-        Some(r) => r,
-        None => input.reps.unwrap_or(DEFAULT_REPS),
+    let scores = match (&args.scores, args.runs.is_empty()) {
+        (Some(path), true) => path.clone(),
+        (None, false) => {
+            return super::report_runs::run(super::report_runs::Options {
+                runs: args.runs,
+                normalize: args.normalize,
+                baseline: args.baseline,
+                out: args.out,
+                reps: check_reps(args.reps)?.unwrap_or(DEFAULT_REPS),
+                seed: args.seed,
+                json: args.json,
+            });
+        }
+        (Some(_), false) => {
+            return Err(InputError::new(
+                "both --scores and run directories given; pass either --scores FILE.json or RUN_DIR..., not both",
+            ));
+        }
+        (None, true) => {
+            return Err(InputError::new(
+                "nothing to report; pass either --scores FILE.json or one or more RUN_DIR (docs/report.md)",
+            ));
+        }
     };
+    if let Some(flag) = [
+        ("--normalize", args.normalize.is_some()),
+        ("--baseline", args.baseline.is_some()),
+        ("--out", args.out.is_some()),
+    ]
+    .iter()
+    .find_map(|(f, set)| set.then_some(*f))
+    {
+        return Err(InputError::new(format!(
+            "{flag} applies to run directories only; with --scores, normalise the file's scores yourself"
+        )));
+    }
+    let input = read_input(&scores)?;
+    let reps = check_reps(args.reps)?.unwrap_or(input.reps.unwrap_or(DEFAULT_REPS));
     let report = compute(&input, reps, args.seed);
     let text = if args.json {
         let mut s = serde_json::to_string_pretty(&report)?;
@@ -65,16 +114,24 @@ pub fn run(args: Args) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// `--reps`, refusing 0.
+fn check_reps(reps: Option<usize>) -> Result<Option<usize>> {
+    match reps {
+        Some(0) => Err(InputError::new("--reps 0: must be at least 1")),
+        r => Ok(r),
+    }
+}
+
 /// The validated input file.
-struct Input {
-    tasks: Vec<String>,
+pub(super) struct Input {
+    pub(super) tasks: Vec<String>,
     /// Algorithms in the file's order.
-    algos: Vec<(String, ScoreMatrix)>,
-    reps: Option<usize>,
+    pub(super) algos: Vec<(String, ScoreMatrix)>,
+    pub(super) reps: Option<usize>,
 }
 
 /// A JSON object's entries in the file's order (`serde_json::Value` sorts keys).
-struct Ordered<T>(Vec<(String, T)>);
+pub(super) struct Ordered<T>(pub(super) Vec<(String, T)>);
 
 /// The input file's top level: `scores` keeps its algorithms' order.
 struct TopLevel(Vec<(String, Field)>);
@@ -300,9 +357,9 @@ fn short(v: &Value) -> String {
 }
 
 #[derive(Serialize)]
-struct EstimateOut {
-    point: f64,
-    ci95: [f64; 2],
+pub(super) struct EstimateOut {
+    pub(super) point: f64,
+    pub(super) ci95: [f64; 2],
 }
 
 impl From<Estimate> for EstimateOut {
@@ -315,11 +372,11 @@ impl From<Estimate> for EstimateOut {
 }
 
 #[derive(Serialize)]
-struct AggregatesOut {
-    mean: EstimateOut,
-    median: EstimateOut,
-    iqm: EstimateOut,
-    optimality_gap: EstimateOut,
+pub(super) struct AggregatesOut {
+    pub(super) mean: EstimateOut,
+    pub(super) median: EstimateOut,
+    pub(super) iqm: EstimateOut,
+    pub(super) optimality_gap: EstimateOut,
 }
 
 impl From<Aggregates> for AggregatesOut {
@@ -354,16 +411,16 @@ impl From<Profile> for ProfileOut {
 
 /// The `--json` output.
 #[derive(Serialize)]
-struct Report {
-    aggregates: Ordered<AggregatesOut>,
-    probability_of_improvement: Ordered<EstimateOut>,
+pub(super) struct Report {
+    pub(super) aggregates: Ordered<AggregatesOut>,
+    pub(super) probability_of_improvement: Ordered<EstimateOut>,
     performance_profiles: Ordered<ProfileOut>,
-    reps: usize,
-    seed: u64,
+    pub(super) reps: usize,
+    pub(super) seed: u64,
 }
 
 /// Every statistic; each interval's resampling stream is seeded by `seed`.
-fn compute(input: &Input, reps: usize, seed: u64) -> Report {
+pub(super) fn compute(input: &Input, reps: usize, seed: u64) -> Report {
     let taus = aggregate_metrics::default_taus();
     let aggregates = input
         .algos
@@ -402,7 +459,7 @@ fn compute(input: &Input, reps: usize, seed: u64) -> Report {
 }
 
 /// The human-readable tables.
-fn table(input: &Input, report: &Report) -> String {
+pub(super) fn table(input: &Input, report: &Report) -> String {
     let est = |e: &EstimateOut| format!("{:.3} [{:.3}, {:.3}]", e.point, e.ci95[0], e.ci95[1]);
     let width = input
         .algos

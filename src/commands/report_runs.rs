@@ -1,0 +1,464 @@
+//! `hra report RUN_DIR... [--normalize minmax:TASK=LOW..HIGH,... | --baseline LABEL] [--reps N]
+//! [--seed S] [--out DIR] [--json]`: the aggregate statistics of `--scores` mode
+//! ([`super::report`]) over run directories of `hra train`.
+//!
+//! Each run scores the `return_mean` of the last `test` row of its `eval.csv` (the final
+//! held-out test return) under the label `"{algo}/{advantage.mode}"` of its `config.json`, on
+//! the task `env.id`. A label's runs on a task are ordered by seed: row `m` of its `[run][task]`
+//! matrix holds the `m`-th seed of every task. Every label needs runs on every task, the same
+//! number on each. docs/report.md ("Reports from run directories") states the rules.
+
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use hra_core::aggregate_metrics::ScoreMatrix;
+use serde::Serialize;
+use serde_json::Value;
+
+use super::report::{self, Input, Ordered, Report};
+use crate::InputError;
+
+/// What `hra report` passes on for run directories.
+pub struct Options {
+    pub runs: Vec<PathBuf>,
+    pub normalize: Option<String>,
+    pub baseline: Option<String>,
+    pub out: Option<PathBuf>,
+    pub reps: usize,
+    pub seed: u64,
+    pub json: bool,
+}
+
+/// One run directory's score.
+#[derive(Serialize, Clone)]
+struct RunScore {
+    dir: String,
+    seed: u64,
+    task: String,
+    /// The last held-out test `return_mean`, before normalisation.
+    test_return: f64,
+    #[serde(skip)]
+    label: String,
+}
+
+/// The `--json` output (and `report.json`): `--scores` mode's object plus where it came from.
+#[derive(Serialize)]
+struct RunsReport<'a> {
+    tasks: &'a [String],
+    labels: Vec<&'a str>,
+    /// Runs per task of every label.
+    runs: Ordered<usize>,
+    normalization: String,
+    /// The normalised `[run][task]` matrix of every label (the `--scores` input format).
+    scores: Ordered<Vec<Vec<f64>>>,
+    /// Every run directory with its raw score, per label.
+    sources: Ordered<Vec<RunScore>>,
+    #[serde(flatten)]
+    report: &'a Report,
+}
+
+/// Runs `hra report RUN_DIR...`.
+pub fn run(opts: Options) -> Result<ExitCode> {
+    let scores = opts
+        .runs
+        .iter()
+        .map(|d| read_run(d))
+        .collect::<Result<Vec<_>>>()?;
+    let grouped = group(&scores)?;
+    let normalization = normalize(
+        &grouped,
+        opts.normalize.as_deref(),
+        opts.baseline.as_deref(),
+    )?;
+    let algos = grouped
+        .labels
+        .iter()
+        .map(|(label, rows)| {
+            let matrix: Vec<Vec<f64>> = rows
+                .iter()
+                .map(|row| {
+                    row.iter()
+                        .enumerate()
+                        .map(|(k, r)| normalization.apply(k, r.test_return))
+                        .collect()
+                })
+                .collect();
+            (label.clone(), matrix)
+        })
+        .collect::<Vec<_>>();
+    let input = Input {
+        tasks: grouped.tasks.clone(),
+        algos: algos
+            .iter()
+            .map(|(l, m)| {
+                let matrix = ScoreMatrix::from_rows(m)
+                    .map_err(|e| InputError::new(format!("label {l}: scores{e}")))?;
+                Ok((l.clone(), matrix))
+            })
+            .collect::<Result<Vec<_>>>()?,
+        reps: Some(opts.reps),
+    };
+    let result = report::compute(&input, opts.reps, opts.seed);
+    let out = RunsReport {
+        tasks: &grouped.tasks,
+        labels: grouped.labels.iter().map(|(l, _)| l.as_str()).collect(),
+        runs: Ordered(
+            grouped
+                .labels
+                .iter()
+                .map(|(l, rows)| (l.clone(), rows.len()))
+                .collect(),
+        ),
+        normalization: normalization.describe(),
+        scores: Ordered(algos),
+        sources: Ordered(
+            grouped
+                .labels
+                .iter()
+                .map(|(l, rows)| (l.clone(), rows.iter().flatten().cloned().collect()))
+                .collect(),
+        ),
+        report: &result,
+    };
+    let mut json = serde_json::to_string_pretty(&out)?;
+    json.push('\n');
+    if let Some(dir) = &opts.out {
+        write_outputs(dir, &json, &out)?;
+    }
+    let text = if opts.json {
+        json
+    } else {
+        format!(
+            "{} runs; tasks: {}; normalization: {}\n{}",
+            scores.len(),
+            grouped.tasks.join(", "),
+            out.normalization,
+            report::table(&input, &result)
+        )
+    };
+    crate::print_stdout(&text)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Reads one run directory's label, task, seed and final test return.
+fn read_run(dir: &Path) -> Result<RunScore> {
+    let d = dir.display();
+    let config_path = dir.join("config.json");
+    let text = fs::read_to_string(&config_path).map_err(|e| {
+        InputError::new(format!(
+            "{d}: cannot read config.json ({e}); pass run directories written by hra train"
+        ))
+    })?;
+    let config: Value = serde_json::from_str(&text)
+        .map_err(|e| InputError::new(format!("{d}/config.json: not valid JSON ({e})")))?;
+    let run = &config["run"];
+    let field = |path: &[&str]| -> Result<&Value> {
+        let v = path.iter().fold(run, |v, k| &v[*k]);
+        if v.is_null() {
+            Err(InputError::new(format!(
+                "{d}/config.json: no run.{}; pass run directories written by hra train",
+                path.join(".")
+            )))
+        } else {
+            Ok(v)
+        }
+    };
+    let string = |path: &[&str]| -> Result<String> {
+        field(path)?.as_str().map(String::from).ok_or_else(|| {
+            InputError::new(format!(
+                "{d}/config.json: run.{} is not a string",
+                path.join(".")
+            ))
+        })
+    };
+    let algo = string(&["algo"])?;
+    let mode = string(&["advantage", "mode"])?;
+    let task = string(&["env", "id"])?;
+    let seed = field(&["seed"])?.as_u64().ok_or_else(|| {
+        InputError::new(format!("{d}/config.json: run.seed is not a whole number"))
+    })?;
+    let test_return = last_test_return(dir)?;
+    Ok(RunScore {
+        dir: d.to_string(),
+        seed,
+        task,
+        test_return,
+        label: format!("{algo}/{mode}"),
+    })
+}
+
+/// The `return_mean` of the last `split = test` row of `DIR/eval.csv`.
+fn last_test_return(dir: &Path) -> Result<f64> {
+    let path = dir.join("eval.csv");
+    let p = path.display();
+    let fix = "train with eval.interval > 0 (the held-out test evaluation) until at least one evaluation has run";
+    let text = fs::read_to_string(&path)
+        .map_err(|e| InputError::new(format!("{p}: cannot read ({e}); {fix}")))?;
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader
+        .headers()
+        .map_err(|e| InputError::new(format!("{p}: not a CSV file ({e})")))?
+        .clone();
+    let column = |name: &str| {
+        header.iter().position(|c| c == name).ok_or_else(|| {
+            InputError::new(format!(
+                "{p}: no {name} column; pass run directories written by hra train"
+            ))
+        })
+    };
+    let (split, ret) = (column("split")?, column("return_mean")?);
+    let mut last = None;
+    for (i, row) in reader.records().enumerate() {
+        let row = row.map_err(|e| InputError::new(format!("{p}: row {}: {e}", i + 1)))?;
+        if row.get(split) == Some("test") {
+            last = Some((i + 1, row.get(ret).unwrap_or("").to_string()));
+        }
+    }
+    let Some((row, cell)) = last else {
+        return Err(InputError::new(format!("{p}: no test row; {fix}")));
+    };
+    match cell.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(InputError::new(format!(
+            "{p}: row {row}: return_mean = {cell:?} is not a finite number (no test episode finished); evaluate with more eval.episodes or longer episodes"
+        ))),
+    }
+}
+
+/// Runs grouped by label (in order of first appearance) into `[run][task]` matrices.
+struct Grouped {
+    /// Tasks in order of first appearance.
+    tasks: Vec<String>,
+    /// Per label: rows (the `m`-th seed of every task), each with one run per task.
+    labels: Vec<(String, Vec<Vec<RunScore>>)>,
+}
+
+fn group(scores: &[RunScore]) -> Result<Grouped> {
+    let mut tasks: Vec<String> = Vec::new();
+    let mut labels: Vec<String> = Vec::new();
+    for s in scores {
+        if !tasks.contains(&s.task) {
+            tasks.push(s.task.clone());
+        }
+        if !labels.contains(&s.label) {
+            labels.push(s.label.clone());
+        }
+    }
+    let mut out = Vec::with_capacity(labels.len());
+    for label in labels {
+        let mut columns: Vec<Vec<RunScore>> = Vec::with_capacity(tasks.len());
+        for task in &tasks {
+            let mut runs: Vec<RunScore> = scores
+                .iter()
+                .filter(|s| s.label == label && &s.task == task)
+                .cloned()
+                .collect();
+            if runs.is_empty() {
+                return Err(InputError::new(format!(
+                    "label {label} has no run on task {task}; every label needs runs on every task (add its run directories or leave that task's runs out)"
+                )));
+            }
+            runs.sort_by(|a, b| a.seed.cmp(&b.seed).then_with(|| a.dir.cmp(&b.dir)));
+            columns.push(runs);
+        }
+        let most = columns.iter().map(Vec::len).max().unwrap_or(0);
+        if let Some((k, c)) = columns.iter().enumerate().find(|(_, c)| c.len() < most) {
+            let full = columns.iter().position(|c| c.len() == most).unwrap_or(0);
+            return Err(InputError::new(format!(
+                "label {label}: {} run(s) on task {} but {most} on task {}; every task needs the same number of runs per label (row m pairs the m-th seed of each task)",
+                c.len(),
+                tasks[k],
+                tasks[full]
+            )));
+        }
+        let rows = (0..most)
+            .map(|m| columns.iter().map(|c| c[m].clone()).collect())
+            .collect();
+        out.push((label, rows));
+    }
+    Ok(Grouped { tasks, labels: out })
+}
+
+/// How raw returns become scores: per task, `(x − offset) / scale`.
+struct Normalization {
+    kind: String,
+    offset: Vec<f64>,
+    scale: Vec<f64>,
+}
+
+impl Normalization {
+    fn apply(&self, task: usize, x: f64) -> f64 {
+        (x - self.offset[task]) / self.scale[task]
+    }
+
+    fn describe(&self) -> String {
+        self.kind.clone()
+    }
+}
+
+fn normalize(g: &Grouped, minmax: Option<&str>, baseline: Option<&str>) -> Result<Normalization> {
+    let k = g.tasks.len();
+    match (minmax, baseline) {
+        (None, None) => Ok(Normalization {
+            kind: "none".into(),
+            offset: vec![0.0; k],
+            scale: vec![1.0; k],
+        }),
+        (Some(spec), _) => parse_minmax(spec, &g.tasks),
+        (None, Some(label)) => {
+            let Some((_, rows)) = g.labels.iter().find(|(l, _)| l == label) else {
+                let known: Vec<&str> = g.labels.iter().map(|(l, _)| l.as_str()).collect();
+                return Err(InputError::new(format!(
+                    "--baseline {label}: no such label; the runs' labels are {}",
+                    known.join(", ")
+                )));
+            };
+            let mut scale = Vec::with_capacity(k);
+            for (t, task) in g.tasks.iter().enumerate() {
+                let mean = rows.iter().map(|r| r[t].test_return).sum::<f64>() / rows.len() as f64;
+                if mean == 0.0 {
+                    return Err(InputError::new(format!(
+                        "--baseline {label}: its mean test return on task {task} is 0, nothing to divide by; pick another baseline or use --normalize minmax:TASK=LOW..HIGH"
+                    )));
+                }
+                scale.push(mean);
+            }
+            Ok(Normalization {
+                kind: format!("baseline:{label}"),
+                offset: vec![0.0; k],
+                scale,
+            })
+        }
+    }
+}
+
+/// `minmax:TASK=LOW..HIGH[,TASK=LOW..HIGH…]`, every task listed once, `HIGH > LOW`.
+fn parse_minmax(spec: &str, tasks: &[String]) -> Result<Normalization> {
+    let form = "the form is minmax:TASK=LOW..HIGH[,TASK=LOW..HIGH...]";
+    let bad = |why: String| InputError::new(format!("--normalize {spec}: {why}; {form}"));
+    let Some(body) = spec.strip_prefix("minmax:") else {
+        return Err(bad("unknown normalisation".into()));
+    };
+    let mut bounds: Vec<Option<(f64, f64)>> = vec![None; tasks.len()];
+    for entry in body.split(',') {
+        let Some((task, range)) = entry.rsplit_once('=') else {
+            return Err(bad(format!("{entry:?} has no '='")));
+        };
+        let Some((low, high)) = range.split_once("..") else {
+            return Err(bad(format!("{range:?} is not LOW..HIGH")));
+        };
+        let (Ok(low), Ok(high)) = (low.trim().parse::<f64>(), high.trim().parse::<f64>()) else {
+            return Err(bad(format!("{range:?}: LOW and HIGH must be numbers")));
+        };
+        if !(low.is_finite() && high.is_finite() && high > low) {
+            return Err(bad(format!(
+                "{task}: needs finite LOW < HIGH, got {low}..{high}"
+            )));
+        }
+        let Some(t) = tasks.iter().position(|k| k == task.trim()) else {
+            return Err(bad(format!(
+                "no run is on task {task:?} (tasks: {})",
+                tasks.join(", ")
+            )));
+        };
+        if bounds[t].replace((low, high)).is_some() {
+            return Err(bad(format!("task {task} is listed twice")));
+        }
+    }
+    if let Some(t) = bounds.iter().position(Option::is_none) {
+        return Err(bad(format!(
+            "task {} is not listed (every task must be)",
+            tasks[t]
+        )));
+    }
+    let bounds: Vec<(f64, f64)> = bounds.into_iter().flatten().collect();
+    Ok(Normalization {
+        kind: spec.to_string(),
+        offset: bounds.iter().map(|b| b.0).collect(),
+        scale: bounds.iter().map(|b| b.1 - b.0).collect(),
+    })
+}
+
+/// Writes `DIR/report.json`, `DIR/report.md` and `DIR/aggregates.png`, each atomically.
+fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
+    fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    super::train::write_atomic(&dir.join("report.json"), json.as_bytes())?;
+    super::train::write_atomic(&dir.join("report.md"), markdown(out).as_bytes())?;
+    let labels: Vec<String> = out.labels.iter().map(|l| l.to_string()).collect();
+    let aggs = &out.report.aggregates.0;
+    let panel = |name: &'static str, pick: fn(&report::AggregatesOut) -> &report::EstimateOut| {
+        crate::plot::IntervalPanel {
+            name,
+            estimates: aggs
+                .iter()
+                .map(|(_, a)| {
+                    let e = pick(a);
+                    (e.point, e.ci95[0], e.ci95[1])
+                })
+                .collect(),
+        }
+    };
+    let panels = [
+        panel("IQM", |a| &a.iqm),
+        panel("mean", |a| &a.mean),
+        panel("median", |a| &a.median),
+        panel("optimality gap", |a| &a.optimality_gap),
+    ];
+    let png = dir.join("aggregates.png");
+    let tmp = dir.join("aggregates.tmp.png");
+    crate::plot::aggregate_intervals(&labels, &panels, &tmp)?;
+    fs::rename(&tmp, &png)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), png.display()))
+}
+
+/// `report.md`: the aggregates table and the probability-of-improvement matrix.
+fn markdown(out: &RunsReport) -> String {
+    let est =
+        |e: &report::EstimateOut| format!("{:.3} [{:.3}, {:.3}]", e.point, e.ci95[0], e.ci95[1]);
+    let mut s = String::new();
+    let _ = writeln!(s, "# Report\n");
+    let _ = writeln!(
+        s,
+        "Tasks: {}. Normalization: {}. 95 % stratified-bootstrap percentile intervals, {} resamples, seed {}.\n",
+        out.tasks.join(", "),
+        out.normalization,
+        out.report.reps,
+        out.report.seed
+    );
+    let _ = writeln!(s, "| label | runs | IQM | mean | median | optimality gap |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|");
+    for ((label, a), (_, runs)) in out.report.aggregates.0.iter().zip(&out.runs.0) {
+        let _ = writeln!(
+            s,
+            "| {label} | {runs} | {} | {} | {} | {} |",
+            est(&a.iqm),
+            est(&a.mean),
+            est(&a.median),
+            est(&a.optimality_gap)
+        );
+    }
+    if out.labels.len() > 1 {
+        let _ = writeln!(s, "\n## Probability of improvement P(row > column)\n");
+        let _ = writeln!(s, "| | {} |", out.labels.join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(out.labels.len()));
+        for a in &out.labels {
+            let cells: Vec<String> = out
+                .labels
+                .iter()
+                .map(|b| {
+                    out.report
+                        .probability_of_improvement
+                        .0
+                        .iter()
+                        .find(|(k, _)| *k == format!("{a}>{b}"))
+                        .map_or_else(|| "—".to_string(), |(_, e)| est(e))
+                })
+                .collect();
+            let _ = writeln!(s, "| {a} | {} |", cells.join(" | "));
+        }
+    }
+    s
+}
