@@ -42,6 +42,8 @@ enum Command {
     Env(commands::env::Args),
     /// Draw learning curves of one or more runs (PNG or SVG).
     Plot(commands::plot::Args),
+    /// Train every point of a grid of --set values (local pool, or a Slurm array with --emit).
+    Sweep(commands::sweep::Args),
     /// Measure a network's training-step or inference speed on this machine.
     Bench(commands::bench::Args),
     /// Evaluate a run's checkpoint on train, held-out test or chosen levels; GIFs, histograms.
@@ -72,6 +74,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => commands::plot::run(args),
         Command::Eval(args) => commands::eval::run(args),
         Command::Bench(args) => commands::bench::run(args),
+        Command::Sweep(args) => commands::sweep::run(args),
         Command::Report(args) => commands::report::run(args),
     };
     match result {

@@ -8,4 +8,5 @@ pub mod eval;
 pub mod plot;
 pub mod report;
 pub mod report_runs;
+pub mod sweep;
 pub mod train;

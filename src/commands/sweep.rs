@@ -1,0 +1,499 @@
+//! `hra sweep SWEEP.json [--jobs N] [--out DIR] [--dry-run] [--emit slurm DIR] [--index I]`: every
+//! point of a grid of `--set` values over a base config, as runs in deterministic directories.
+//!
+//! SWEEP.json (docs/sweeps.md):
+//!
+//! ```json
+//! { "base": "configs/minigrid-multiroom.json",
+//!   "out": "runs/hra-vs-ppo",
+//!   "set": ["total_steps=300000"],
+//!   "grid": { "advantage.mode": ["ppo", "hra-avg"], "seed": [1, 2, 3] },
+//!   "slurm": { "cpus_per_task": 2, "mem": "4G", "time": "02:00:00", "partition": "cpu" } }
+//! ```
+//!
+//! Points are the Cartesian product of `grid` in key order (keys sorted, values in file order);
+//! point `i`'s run directory is `OUT/KEY=VALUE,KEY=VALUE` (sanitised), so re-running the sweep
+//! finds its runs again: a finished run (`summary.json`) is skipped, an interrupted one (a
+//! checkpoint, no summary) is resumed with `hra train --resume`, a new one is trained. Every
+//! point is resolved before anything starts, so a bad value fails the sweep at once. Runs are
+//! child processes of this binary (their output in `RUN_DIR/train.log`); `--jobs N` runs N at a
+//! time and gives each `threads = max(1, cores / N)`, so the pool never oversubscribes the cores.
+//! `--emit slurm DIR` writes `DIR/sweep.sbatch` (an `sbatch --array` script whose task `I` runs
+//! `hra sweep SWEEP.json --index I`) and `DIR/manifest.json` (index → run directory and sets).
+
+use std::collections::BTreeMap;
+use std::fs::{self, File};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitCode, Stdio};
+use std::sync::Mutex;
+
+use anyhow::{Context, Result};
+use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::InputError;
+use crate::config;
+
+/// Arguments of `hra sweep`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Sweep file (JSON): base config, grid of --set values, fixed sets, Slurm resources.
+    pub sweep: PathBuf,
+    /// Runs at a time (each gets max(1, cores / jobs) compute threads).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Directory of the run directories (default: the sweep file's `out`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print each point's run directory, status and command; run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Write a Slurm array script and manifest to DIR instead of running: `--emit slurm DIR`.
+    #[arg(long, num_args = 2, value_names = ["slurm", "DIR"])]
+    pub emit: Option<Vec<String>>,
+    /// Run only point I (what each Slurm array task does).
+    #[arg(long, conflicts_with_all = ["emit", "dry_run"])]
+    pub index: Option<usize>,
+}
+
+/// The sweep file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    /// Base config, relative to the sweep file's directory or absolute.
+    base: PathBuf,
+    /// Directory of the run directories.
+    #[serde(default)]
+    out: Option<PathBuf>,
+    /// `--set` overrides every run gets.
+    #[serde(default)]
+    set: Vec<String>,
+    /// Field path → values; the points are their Cartesian product.
+    grid: BTreeMap<String, Vec<Value>>,
+    /// Resources of each Slurm array task.
+    #[serde(default)]
+    slurm: SlurmResources,
+}
+
+/// `#SBATCH` resources of each array task.
+#[derive(Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct SlurmResources {
+    #[serde(default)]
+    cpus_per_task: Option<u32>,
+    #[serde(default)]
+    mem: Option<String>,
+    #[serde(default)]
+    time: Option<String>,
+    #[serde(default)]
+    partition: Option<String>,
+}
+
+/// One grid point.
+#[derive(Debug, Clone, Serialize)]
+struct Point {
+    index: usize,
+    run_dir: PathBuf,
+    /// The fixed sets, then the grid's.
+    sets: Vec<String>,
+}
+
+/// What a point needs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Status {
+    /// Finished (`summary.json`): skipped.
+    Done,
+    /// Interrupted (a checkpoint, no summary): resumed.
+    Resume,
+    /// Not started: trained.
+    New,
+}
+
+impl Status {
+    fn of(run_dir: &Path) -> Result<Self> {
+        if run_dir.join("summary.json").exists() {
+            return Ok(Self::Done);
+        }
+        if !crate::checkpoint::list(run_dir)?.is_empty() {
+            return Ok(Self::Resume);
+        }
+        if run_dir.join("metrics.csv").exists() {
+            return Err(InputError::new(format!(
+                "{}: a run without a checkpoint to resume from; remove the directory to train it again",
+                run_dir.display()
+            )));
+        }
+        Ok(Self::New)
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Done => "done",
+            Self::Resume => "resume",
+            Self::New => "new",
+        }
+    }
+}
+
+/// `KEY=VALUE` as a directory-name part: path separators and odd characters become `_`.
+fn dir_part(key: &str, value: &Value) -> String {
+    let v = match value {
+        Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    format!("{key}={v}")
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "=.,-+_".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The grid's points, in order: the last key varies fastest.
+fn points(file: &SweepFile, out: &Path) -> Result<Vec<Point>> {
+    for (key, values) in &file.grid {
+        if values.is_empty() {
+            return Err(InputError::new(format!(
+                "grid.{key}: no values; list at least one, e.g. [1, 2, 3]"
+            )));
+        }
+    }
+    let mut combos: Vec<Vec<(&String, &Value)>> = vec![Vec::new()];
+    for (key, values) in &file.grid {
+        combos = combos
+            .into_iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.push((key, v));
+                    c
+                })
+            })
+            .collect();
+    }
+    Ok(combos
+        .into_iter()
+        .enumerate()
+        .map(|(index, combo)| {
+            let name = if combo.is_empty() {
+                "run".to_string()
+            } else {
+                combo
+                    .iter()
+                    .map(|(k, v)| dir_part(k, v))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            };
+            let mut sets = file.set.clone();
+            sets.extend(combo.iter().map(|(k, v)| format!("{k}={v}")));
+            Point {
+                index,
+                run_dir: out.join(name),
+                sets,
+            }
+        })
+        .collect())
+}
+
+/// Runs `hra sweep`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    let text = fs::read_to_string(&args.sweep)
+        .map_err(|e| InputError::new(format!("{}: cannot read it ({e})", args.sweep.display())))?;
+    let file: SweepFile = serde_json::from_str(&text).map_err(|e| {
+        InputError::new(format!(
+            "{}: not a sweep file ({e}); see docs/sweeps.md",
+            args.sweep.display()
+        ))
+    })?;
+    let here = args.sweep.parent().unwrap_or(Path::new("."));
+    let base = if file.base.is_absolute() {
+        file.base.clone()
+    } else {
+        here.join(&file.base)
+    };
+    let out = args
+        .out
+        .clone()
+        .or_else(|| file.out.clone())
+        .ok_or_else(|| {
+            InputError::new(format!(
+                "{}: no `out` directory; add \"out\": \"runs/NAME\" or pass --out DIR",
+                args.sweep.display()
+            ))
+        })?;
+    let points = points(&file, &out)?;
+    // Every point resolves before anything runs.
+    for p in &points {
+        let value = config::load_value(&base, &p.sets)?;
+        let cfg = config::from_value(value, &format!("{} point {}", base.display(), p.index))?;
+        cfg.resolve()?;
+    }
+    if let Some(emit) = &args.emit {
+        return emit_slurm(&args, &file, &points, emit);
+    }
+    if let Some(i) = args.index {
+        let p = points.get(i).ok_or_else(|| {
+            InputError::new(format!(
+                "--index {i}: the sweep has {} points (0..{})",
+                points.len(),
+                points.len()
+            ))
+        })?;
+        return run_points(&base, std::slice::from_ref(p), 1, false);
+    }
+    if args.dry_run {
+        for p in &points {
+            println!(
+                "{:>4}  {:<6}  {}  hra train {} --set {}",
+                p.index,
+                Status::of(&p.run_dir)?.name(),
+                p.run_dir.display(),
+                base.display(),
+                p.sets.join(" --set ")
+            );
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    if args.jobs == 0 {
+        return Err(InputError::new("--jobs 0: run at least one job at a time"));
+    }
+    // Progress bars on a terminal; one line per finished run otherwise (logs, CI).
+    run_points(&base, &points, args.jobs, std::io::stderr().is_terminal())
+}
+
+/// Trains (or resumes, or skips) `points`, `jobs` at a time.
+fn run_points(base: &Path, points: &[Point], jobs: usize, bars: bool) -> Result<ExitCode> {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = (cores / jobs).max(1);
+    let exe = std::env::current_exe().context("locating the hra binary")?;
+    let todo: Vec<(&Point, Status)> = points
+        .iter()
+        .map(|p| Ok((p, Status::of(&p.run_dir)?)))
+        .collect::<Result<_>>()?;
+    let multi = MultiProgress::new();
+    if !bars {
+        multi.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let total = multi.add(ProgressBar::new(todo.len() as u64));
+    total.set_style(
+        ProgressStyle::with_template("sweep [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg}")
+            .context("progress template")?,
+    );
+    let queue = Mutex::new(todo.into_iter());
+    let failures = Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.min(points.len()).max(1) {
+            scope.spawn(|| {
+                loop {
+                    let Some((p, status)) = queue.lock().map(|mut q| q.next()).ok().flatten()
+                    else {
+                        return;
+                    };
+                    let bar = multi.add(ProgressBar::new_spinner());
+                    bar.set_message(format!("{} {}", status.name(), p.run_dir.display()));
+                    bar.enable_steady_tick(std::time::Duration::from_millis(250));
+                    let result = match status {
+                        Status::Done => Ok(()),
+                        _ => train_point(&exe, base, p, status, threads),
+                    };
+                    bar.finish_and_clear();
+                    multi.remove(&bar);
+                    let line = match &result {
+                        Ok(()) => format!("{:<6} {}", status.name(), p.run_dir.display()),
+                        Err(e) => format!("failed {}: {e:#}", p.run_dir.display()),
+                    };
+                    if bars {
+                        let _ = multi.println(&line);
+                    } else {
+                        println!("{line}");
+                    }
+                    if let Err(e) = result
+                        && let Ok(mut f) = failures.lock()
+                    {
+                        f.push(format!("{}: {e:#}", p.run_dir.display()));
+                    }
+                    total.inc(1);
+                }
+            });
+        }
+    });
+    total.finish();
+    let failures = failures.into_inner().unwrap_or_default();
+    if failures.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        Err(anyhow::anyhow!(
+            "{} of {} runs failed: {}",
+            failures.len(),
+            points.len(),
+            failures.join("; ")
+        ))
+    }
+}
+
+/// One child `hra train` (or `--resume`), its output in `RUN_DIR/train.log`.
+fn train_point(exe: &Path, base: &Path, p: &Point, status: Status, threads: usize) -> Result<()> {
+    fs::create_dir_all(&p.run_dir).with_context(|| format!("creating {}", p.run_dir.display()))?;
+    let log_path = p.run_dir.join("train.log");
+    let log = File::options()
+        .create(true)
+        .append(true)
+        .open(&log_path)
+        .with_context(|| format!("opening {}", log_path.display()))?;
+    let mut cmd = Command::new(exe);
+    match status {
+        Status::Resume => {
+            cmd.args(["train", "--resume"]).arg(&p.run_dir);
+        }
+        _ => {
+            cmd.arg("train").arg(base).arg("--out").arg(&p.run_dir);
+            for s in &p.sets {
+                cmd.args(["--set", s]);
+            }
+            cmd.args(["--set", &format!("threads={threads}")]);
+        }
+    }
+    let status = cmd
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().context("train.log")?)
+        .stderr(log)
+        .status()
+        .context("starting hra train")?;
+    anyhow::ensure!(
+        status.success(),
+        "hra train exited with {status}; see {}",
+        log_path.display()
+    );
+    Ok(())
+}
+
+/// `--emit slurm DIR`: the array script and its manifest.
+fn emit_slurm(
+    args: &Args,
+    file: &SweepFile,
+    points: &[Point],
+    emit: &[String],
+) -> Result<ExitCode> {
+    let [kind, dir] = emit else {
+        return Err(InputError::new("--emit: use --emit slurm DIR"));
+    };
+    if kind != "slurm" {
+        return Err(InputError::new(format!(
+            "--emit {kind}: unknown target; use --emit slurm DIR"
+        )));
+    }
+    let dir = PathBuf::from(dir);
+    fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let exe = std::env::current_exe().context("locating the hra binary")?;
+    let sweep = fs::canonicalize(&args.sweep)
+        .with_context(|| format!("resolving {}", args.sweep.display()))?;
+    let r = &file.slurm;
+    let mut script = String::from("#!/bin/bash\n");
+    script += "#SBATCH --job-name=hra-sweep\n";
+    script += &format!("#SBATCH --array=0-{}\n", points.len().saturating_sub(1));
+    script += &format!("#SBATCH --output={}/slurm-%A_%a.out\n", dir.display());
+    if let Some(c) = r.cpus_per_task {
+        script += &format!("#SBATCH --cpus-per-task={c}\n");
+    }
+    if let Some(m) = &r.mem {
+        script += &format!("#SBATCH --mem={m}\n");
+    }
+    if let Some(t) = &r.time {
+        script += &format!("#SBATCH --time={t}\n");
+    }
+    if let Some(p) = &r.partition {
+        script += &format!("#SBATCH --partition={p}\n");
+    }
+    let out = args.out.as_ref().map_or_else(String::new, |o| {
+        format!(
+            " --out {}",
+            fs::canonicalize(o).unwrap_or(o.clone()).display()
+        )
+    });
+    script += "set -euo pipefail\n";
+    script += &format!(
+        "cd {}\n",
+        std::env::current_dir()
+            .context("current directory")?
+            .display()
+    );
+    script += &format!(
+        "exec {} sweep {}{out} --index \"$SLURM_ARRAY_TASK_ID\"\n",
+        exe.display(),
+        sweep.display()
+    );
+    let manifest = serde_json::json!({
+        "sweep": sweep,
+        "points": points,
+    });
+    super::train::write_atomic(&dir.join("sweep.sbatch"), script.as_bytes())?;
+    super::train::write_atomic(
+        &dir.join("manifest.json"),
+        serde_json::to_string_pretty(&manifest)
+            .context("manifest")?
+            .as_bytes(),
+    )?;
+    println!(
+        "wrote {}/sweep.sbatch ({} array tasks) and {}/manifest.json; submit with: sbatch {}/sweep.sbatch",
+        dir.display(),
+        points.len(),
+        dir.display(),
+        dir.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_are_the_product_in_key_order_with_stable_names() {
+        let file: SweepFile = serde_json::from_str(
+            r#"{"base": "b.json", "set": ["total_steps=128"],
+                "grid": {"seed": [1, 2], "advantage.mode": ["ppo", "hra-avg"]}}"#,
+        )
+        .expect("sweep");
+        let p = points(&file, Path::new("out")).expect("points");
+        let names: Vec<String> = p.iter().map(|p| p.run_dir.display().to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "out/advantage.mode=ppo,seed=1",
+                "out/advantage.mode=ppo,seed=2",
+                "out/advantage.mode=hra-avg,seed=1",
+                "out/advantage.mode=hra-avg,seed=2",
+            ]
+        );
+        assert_eq!(
+            p[1].sets,
+            ["total_steps=128", "advantage.mode=\"ppo\"", "seed=2"]
+        );
+    }
+
+    #[test]
+    fn list_values_and_odd_characters_make_safe_names() {
+        assert_eq!(
+            dir_part("advantage.gammas", &serde_json::json!([0.9, 0.99])),
+            "advantage.gammas=_0.9,0.99_"
+        );
+        assert_eq!(
+            dir_part("env.id", &serde_json::json!("a/b c")),
+            "env.id=a_b_c"
+        );
+    }
+
+    #[test]
+    fn an_empty_value_list_is_refused() {
+        let file: SweepFile =
+            serde_json::from_str(r#"{"base": "b.json", "grid": {"seed": []}}"#).expect("sweep");
+        let e = points(&file, Path::new("out")).expect_err("empty");
+        assert!(e.to_string().starts_with("grid.seed:"), "{e}");
+    }
+}

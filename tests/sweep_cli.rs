@@ -1,0 +1,196 @@
+//! `hra sweep`: a 2 × 2 grid of the tiny config trains into deterministic run directories with
+//! two jobs; a second sweep skips the finished runs, resumes an interrupted one and trains a
+//! removed one; `--dry-run` shows each point's status; `--emit slurm` writes an array script and
+//! manifest; `--index I` runs one point; bad sweep files exit 2 with one line.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+mod support;
+use support::{output_text, scratch_dir};
+
+fn hra(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hra"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(args)
+        .output()
+        .expect("hra runs")
+}
+
+fn write_sweep(dir: &Path, grid: &str) -> PathBuf {
+    let runs = dir.join("runs");
+    let path = dir.join("sweep.json");
+    let text = format!(
+        r#"{{"base": "{}/configs/tiny/multiroom-ppo.json", "out": "{}",
+            "set": ["eval.episodes=2"], "grid": {grid},
+            "slurm": {{"cpus_per_task": 1, "mem": "1G", "time": "00:10:00"}}}}"#,
+        env!("CARGO_MANIFEST_DIR"),
+        runs.display()
+    );
+    std::fs::write(&path, text).expect("sweep file");
+    path
+}
+
+fn run_names(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir.join("runs"))
+        .expect("runs")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn a_grid_trains_skips_resumes_and_emits_slurm() {
+    let dir = scratch_dir("sweep", "grid");
+    let sweep = write_sweep(
+        &dir,
+        r#"{"seed": [1, 2], "advantage.mode": ["ppo", "hra-avg"]}"#,
+    );
+    let s = sweep.to_str().expect("utf-8");
+    let o = hra(&["sweep", s, "--jobs", "2"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    assert_eq!(
+        run_names(&dir),
+        [
+            "advantage.mode=hra-avg,seed=1",
+            "advantage.mode=hra-avg,seed=2",
+            "advantage.mode=ppo,seed=1",
+            "advantage.mode=ppo,seed=2"
+        ]
+    );
+    let run = |name: &str| dir.join("runs").join(name);
+    for name in run_names(&dir) {
+        assert!(run(&name).join("summary.json").exists(), "{name} finished");
+        let cfg = std::fs::read_to_string(run(&name).join("config.json")).expect("config");
+        let seed = name.rsplit('=').next().expect("seed");
+        assert!(
+            cfg.contains(&format!("\"seed\": {seed}")),
+            "{name}: the grid's seed"
+        );
+    }
+    let ppo1 = run("advantage.mode=ppo,seed=1");
+    let before = std::fs::read_to_string(ppo1.join("metrics.csv")).expect("metrics");
+
+    // Interrupt one run (its summary and last checkpoint gone) and remove another.
+    std::fs::remove_file(ppo1.join("summary.json")).expect("summary");
+    std::fs::remove_file(ppo1.join("checkpoints/update-000002.ckpt")).expect("checkpoint");
+    std::fs::remove_dir_all(run("advantage.mode=hra-avg,seed=2")).expect("remove");
+    let o = hra(&["sweep", s, "--dry-run"]);
+    let plan = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", output_text(&o));
+    let status_of = |name: &str| {
+        plan.lines()
+            .find(|l| l.contains(&format!("/{name} ")))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .map(String::from)
+    };
+    assert_eq!(
+        status_of("advantage.mode=ppo,seed=1").as_deref(),
+        Some("resume")
+    );
+    assert_eq!(
+        status_of("advantage.mode=hra-avg,seed=2").as_deref(),
+        Some("new")
+    );
+    assert_eq!(
+        status_of("advantage.mode=ppo,seed=2").as_deref(),
+        Some("done")
+    );
+    let o = hra(&["sweep", s, "--jobs", "2"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("done")).count(),
+        2,
+        "{out}"
+    );
+    assert!(out.lines().any(|l| l.starts_with("resume")), "{out}");
+    assert!(
+        run("advantage.mode=hra-avg,seed=2")
+            .join("summary.json")
+            .exists()
+    );
+    let after = std::fs::read_to_string(ppo1.join("metrics.csv")).expect("metrics");
+    assert_eq!(
+        support::deterministic_columns(&after),
+        support::deterministic_columns(&before),
+        "the resumed run ends as it did uninterrupted"
+    );
+
+    // Slurm: an array over the 4 points, each task `hra sweep SWEEP --index I`.
+    let slurm = dir.join("slurm");
+    let o = hra(&[
+        "sweep",
+        s,
+        "--emit",
+        "slurm",
+        slurm.to_str().expect("utf-8"),
+    ]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    let script = std::fs::read_to_string(slurm.join("sweep.sbatch")).expect("script");
+    for line in [
+        "#SBATCH --array=0-3",
+        "#SBATCH --cpus-per-task=1",
+        "#SBATCH --mem=1G",
+    ] {
+        assert!(script.contains(line), "{line} missing:\n{script}");
+    }
+    assert!(
+        script.contains("--index \"$SLURM_ARRAY_TASK_ID\""),
+        "{script}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(slurm.join("manifest.json")).unwrap())
+            .expect("manifest");
+    assert_eq!(manifest["points"].as_array().map(Vec::len), Some(4));
+
+    // --index runs one point: remove it, run index 3, only it comes back.
+    let last = manifest["points"][3]["run_dir"]
+        .as_str()
+        .expect("dir")
+        .to_string();
+    std::fs::remove_dir_all(&last).expect("remove");
+    let o = hra(&["sweep", s, "--index", "3"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    assert!(Path::new(&last).join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_sweeps_exit_2_with_one_line() {
+    let dir = scratch_dir("sweep", "bad");
+    let bad_value = write_sweep(&dir, r#"{"advantage.mode": ["ppo", "hra-sum"]}"#);
+    let empty = dir.join("empty.json");
+    std::fs::write(
+        &empty,
+        r#"{"base": "configs/tiny/multiroom-ppo.json", "out": "x", "grid": {"seed": []}}"#,
+    )
+    .unwrap();
+    let unknown = dir.join("unknown.json");
+    std::fs::write(&unknown, r#"{"base": "b.json", "grid": {}, "gird": 1}"#).unwrap();
+    for (args, needle) in [
+        (
+            vec!["sweep", bad_value.to_str().unwrap(), "--dry-run"],
+            "hra-sum",
+        ),
+        (vec!["sweep", empty.to_str().unwrap()], "grid.seed"),
+        (vec!["sweep", unknown.to_str().unwrap()], "gird"),
+        (
+            vec!["sweep", bad_value.to_str().unwrap(), "--index", "9"],
+            "hra-sum",
+        ),
+    ] {
+        let o = hra(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", output_text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "`{needle}` missing: {err}");
+    }
+    assert!(!dir.join("runs").exists(), "nothing ran");
+    let ok = write_sweep(&dir, r#"{"seed": [1]}"#);
+    let o = hra(&["sweep", ok.to_str().unwrap(), "--index", "5"]);
+    assert_eq!(o.status.code(), Some(2), "{}", output_text(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--index 5"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
