@@ -30,6 +30,12 @@ test-cpu:
 test-learning:
     HRA_SLOW_TESTS=1 cargo test --release --test train_cli learns_multiroom_n2_s4_within_300k_steps -- --nocapture
 
+# The Slurm test CI runs: a single-node Slurm (installed from Debian when missing; needs root or
+# sudo) runs the array that `hra sweep --emit slurm` writes for a 2 × 2 tiny grid.
+test-slurm:
+    cargo build --release --bin hra
+    tests/slurm/sweep_on_slurm.sh target/release/hra
+
 # Slow learning tests as well (minutes to hours on 2 cores).
 test-slow:
     HRA_SLOW_TESTS=1 cargo test --workspace --release
