@@ -129,8 +129,10 @@ fn reports_run_directories() {
     let o = report(&with_out);
     assert!(o.status.success(), "{}", output_text(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("normalization: none"));
-    let png = std::fs::read(out.join("aggregates.png")).expect("aggregates.png");
-    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "not a PNG");
+    for name in ["aggregates.png", "improvement.png", "curves.png"] {
+        let png = std::fs::read(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{name} is not a PNG");
+    }
     let md = std::fs::read_to_string(out.join("report.md")).expect("report.md");
     assert!(
         md.contains("| ppo/ppo |") && md.contains("| ppo/hra-avg |"),

@@ -382,7 +382,8 @@ fn parse_minmax(spec: &str, tasks: &[String]) -> Result<Normalization> {
     })
 }
 
-/// Writes `DIR/report.json`, `DIR/report.md` and `DIR/aggregates.png`, each atomically.
+/// Writes `DIR/report.json`, `DIR/report.md`, `DIR/aggregates.png`, `DIR/improvement.png` (with
+/// two or more labels) and `DIR/curves.png` (the runs' learning curves), each atomically.
 fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     super::train::write_atomic(&dir.join("report.json"), json.as_bytes())?;
@@ -407,9 +408,43 @@ fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
         panel("median", |a| &a.median),
         panel("optimality gap", |a| &a.optimality_gap),
     ];
-    let png = dir.join("aggregates.png");
-    let tmp = dir.join("aggregates.tmp.png");
-    crate::plot::aggregate_intervals(&labels, &panels, &tmp)?;
+    write_png(dir, "aggregates", |tmp| {
+        crate::plot::aggregate_intervals(&labels, &panels, tmp)
+    })?;
+    // P(X > Y) of every ordered pair, the same interval plot with one row per pair.
+    let poi = &out.report.probability_of_improvement.0;
+    if !poi.is_empty() {
+        let pairs: Vec<String> = poi.iter().map(|(k, _)| k.replace('>', " > ")).collect();
+        let panel = crate::plot::IntervalPanel {
+            name: "probability of improvement P(X > Y)",
+            estimates: poi
+                .iter()
+                .map(|(_, e)| (e.point, e.ci95[0], e.ci95[1]))
+                .collect(),
+        };
+        write_png(dir, "improvement", |tmp| {
+            crate::plot::aggregate_intervals(&pairs, std::slice::from_ref(&panel), tmp)
+        })?;
+    }
+    // Learning curves of the runs, seeds of one experiment as a mean ± std band (hra plot).
+    let runs = out
+        .sources
+        .0
+        .iter()
+        .flat_map(|(_, runs)| runs.iter())
+        .map(|r| super::plot::read_run(Path::new(&r.dir)))
+        .collect::<Result<Vec<_>>>()?;
+    let groups = super::plot::group_runs(runs);
+    write_png(dir, "curves", |tmp| {
+        crate::plot::learning_curves(&groups, tmp)
+    })
+}
+
+/// Draws `DIR/NAME.png` through a temporary file and a rename.
+fn write_png(dir: &Path, name: &str, draw: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let png = dir.join(format!("{name}.png"));
+    let tmp = dir.join(format!("{name}.tmp.png"));
+    draw(&tmp)?;
     fs::rename(&tmp, &png)
         .with_context(|| format!("renaming {} to {}", tmp.display(), png.display()))
 }
