@@ -30,6 +30,22 @@ impl Backend {
         }
     }
 
+    /// The backend a `--backend NAME` argument names.
+    ///
+    /// # Errors
+    /// An [`InputError`](crate::InputError) naming the argument and the compiled backends.
+    pub fn from_flag(name: &str) -> anyhow::Result<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|b| b.name() == name)
+            .ok_or_else(|| {
+                crate::InputError::new(format!(
+                    "--backend {name}: unknown backend; use one of {}",
+                    compiled().join(", ")
+                ))
+            })
+    }
+
     /// Whether this binary was built with it.
     pub fn is_compiled(self) -> bool {
         match self {

@@ -224,40 +224,26 @@ fn apdac_runs_report_their_parameters_and_ppo_refuses_the_apdac_net() {
     assert_eq!(summary["parameters"].as_u64(), Some(APDAC_56_PARAMETERS));
     let _ = std::fs::remove_dir_all(&dir);
 
-    let o = hra()
-        .current_dir(root())
-        .args([
-            "train",
-            "configs/tiny/multiroom-apdac.json",
-            "--check",
-            "--set",
-            "algo=ppo",
-        ])
-        .output()
-        .expect("run");
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("net.arch"),
-        "{}",
-        text(&o)
-    );
-    let o = hra()
-        .current_dir(root())
-        .args([
-            "train",
-            "configs/tiny/multiroom-apdac.json",
-            "--check",
-            "--set",
-            "net.arch=impala",
-        ])
-        .output()
-        .expect("run");
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("net.arch"),
-        "{}",
-        text(&o)
-    );
+    // PPO on APDAC's net, and APDAC on another net, are refused naming net.arch.
+    for set in ["algo=ppo", "net.arch=impala"] {
+        let o = hra()
+            .current_dir(root())
+            .args([
+                "train",
+                "configs/tiny/multiroom-apdac.json",
+                "--check",
+                "--set",
+                set,
+            ])
+            .output()
+            .expect("run");
+        assert_eq!(o.status.code(), Some(2), "{set}: {}", text(&o));
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("net.arch"),
+            "{set}: {}",
+            text(&o)
+        );
+    }
 }
 
 #[test]

@@ -77,16 +77,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 settings.net
             ))
         })?;
-    let backend: Backend = serde_json::from_value(serde_json::Value::String(
-        settings.backend.clone(),
-    ))
-    .map_err(|_| {
-        InputError::new(format!(
-            "--backend {}: unknown backend; use one of {}",
-            settings.backend,
-            backend::compiled().join(", ")
-        ))
-    })?;
+    let backend = Backend::from_flag(&settings.backend)?;
     let device = backend::device(backend).map_err(InputError::new)?;
     for (flag, v) in [
         ("--size", settings.size),

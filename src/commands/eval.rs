@@ -219,13 +219,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let record = RunRecord::read(&args.run_dir, "hra eval")?;
     let mut cfg = record.run;
     if let Some(name) = &args.backend {
-        cfg.backend =
-            serde_json::from_value(serde_json::Value::String(name.clone())).map_err(|_| {
-                InputError::new(format!(
-                    "--backend {name}: unknown backend; use one of {}",
-                    backend::compiled().join(", ")
-                ))
-            })?;
+        cfg.backend = Backend::from_flag(name)?;
     }
     let (checkpoint, checkpoint_path) = match &args.checkpoint {
         Some(path) => (checkpoint::read(path)?, path.clone()),
@@ -237,7 +231,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             ))
         })?,
     };
-    let levels = parse_levels(&args.levels, record_train_levels(&cfg)?)?;
+    let resolved = cfg.resolve()?;
+    let cfg = &resolved.config;
+    let levels = parse_levels(&args.levels, resolved.vec_env.levels)?;
     let episodes = args.episodes.unwrap_or(if cfg.eval.episodes > 0 {
         cfg.eval.episodes
     } else {
@@ -256,7 +252,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
             path.display()
         )));
     }
-    let resolved = cfg.clone().resolve()?;
     let device = backend::device(cfg.backend).map_err(InputError::new)?;
     let policy = hra_ppo::load_policy(&resolved.trainer, &checkpoint.model, &device)
         .map_err(|e| InputError::new(format!("{}: {e}", checkpoint_path.display())))?;
@@ -286,7 +281,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
         gif.finish()?;
     }
 
-    let env_spec = hra_envs::spec(&cfg.env.id, cfg.env.obs).context("env spec")?;
     let achievements =
         hra_envs::achievement_names(&cfg.env.id).map(|names| AchievementRates::of(names, &played));
     let report = EvalReport {
@@ -299,7 +293,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         greedy: args.greedy,
         seed: args.seed,
         levels: LevelsShown::new(&args.levels, levels),
-        summary: summarize(&played, env_spec.max_episode_steps, achievements, args.seed),
+        summary: summarize(
+            &played,
+            resolved.trainer.env().max_episode_steps,
+            achievements,
+            args.seed,
+        ),
     };
     if let Some(path) = &args.histogram {
         let l = &report.summary.episode_length.histogram;
@@ -318,12 +317,6 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     crate::print_stdout(&text)?;
     Ok(ExitCode::SUCCESS)
-}
-
-/// The run's training levels.
-fn record_train_levels(cfg: &crate::config::RunConfig) -> Result<LevelSampler> {
-    LevelSampler::train(cfg.env.level_start, cfg.env.num_levels)
-        .map_err(|e| InputError::new(format!("env.level_start/env.num_levels: {e}")))
 }
 
 /// The statistics of `played`; `seed` seeds the bootstrap.

@@ -17,8 +17,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::config::{self, ResolvedFacts, ResolvedRun, RunConfig};
+use crate::flat_record::{self, FlatRecord};
 use crate::tensorboard::EventWriter;
-use crate::{InputError, TrainingStopped, checkpoint, flat_record};
+use crate::{InputError, TrainingStopped, checkpoint};
 
 /// Arguments of `hra train`.
 #[derive(clap::Args, Debug)]
@@ -78,12 +79,13 @@ impl CsvFile {
         })
     }
 
-    fn write<T: serde::Serialize>(&mut self, row: &T) -> Result<()> {
+    /// Writes `row` and returns its flattened cells (for TensorBoard).
+    fn write<T: serde::Serialize>(&mut self, row: &T) -> Result<FlatRecord> {
         let row = flat_record::flatten(row).with_context(|| self.name.clone())?;
         match &self.columns {
             None => {
                 self.writer.write_record(&row.names)?;
-                self.columns = Some(row.names);
+                self.columns = Some(row.names.clone());
             }
             Some(columns) => anyhow::ensure!(
                 *columns == row.names,
@@ -94,7 +96,8 @@ impl CsvFile {
         self.writer.write_record(&row.cells)?;
         self.writer
             .flush()
-            .with_context(|| format!("flushing {}", self.name))
+            .with_context(|| format!("flushing {}", self.name))?;
+        Ok(row)
     }
 }
 
@@ -153,18 +156,12 @@ impl EvalRow {
 
 /// Logs the numeric cells of a CSV row as TensorBoard scalars `PREFIX<column>` at `step` (empty
 /// cells, text cells and the step counters are left out).
-fn log_scalars<T: serde::Serialize>(
-    tb: &mut EventWriter,
-    step: u64,
-    prefix: &str,
-    row: &T,
-) -> Result<()> {
-    let row = flat_record::flatten(row).context("TensorBoard scalars")?;
+fn log_scalars(tb: &mut EventWriter, step: u64, prefix: &str, row: &FlatRecord) -> Result<()> {
     let tags: Vec<(String, f64)> = row
         .names
-        .into_iter()
-        .zip(row.cells)
-        .filter(|(name, _)| name != "update" && name != "global_step")
+        .iter()
+        .zip(&row.cells)
+        .filter(|(name, _)| *name != "update" && *name != "global_step")
         .filter_map(|(name, cell)| Some((format!("{prefix}{name}"), cell.parse().ok()?)))
         .collect();
     let values: Vec<(&str, f64)> = tags.iter().map(|(t, v)| (t.as_str(), *v)).collect();
@@ -394,9 +391,9 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
             }
             Err(e) => return Err(e).context("training update"),
         };
-        csv.write(&m)?;
+        let cells = csv.write(&m)?;
         if let Some(tb) = &mut tensorboard {
-            log_scalars(tb, m.global_step, "train/", &m)?;
+            log_scalars(tb, m.global_step, "train/", &cells)?;
         }
         let is_last = m.update == total;
         if cfg.eval.interval > 0 && (m.update % cfg.eval.interval == 0 || is_last) {
@@ -417,13 +414,13 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
                 let episodes =
                     hra_ppo::evaluate(&policy, trainer.device(), &spec).context("evaluating")?;
                 let row = EvalRow::new(&m, split, &episodes, achievement_names);
-                eval_csv.write(&row)?;
+                let cells = eval_csv.write(&row)?;
                 if let Some(tb) = &mut tensorboard {
                     let prefix = match split {
                         Split::Train => "eval_train/",
                         Split::Test => "eval_test/",
                     };
-                    log_scalars(tb, m.global_step, prefix, &row)?;
+                    log_scalars(tb, m.global_step, prefix, &cells)?;
                 }
             }
         }

@@ -6,7 +6,7 @@ use burn::prelude::*;
 use hra_apdac::{APDAC_GAMMA, APDAC_HYP_K, ApdacTrainer, apdac_defaults, resolve};
 use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
 use hra_nets::{Arch, NetField};
-use hra_ppo::{AdvantageMode, TrainerConfig, TrainerField, UpdateMetrics};
+use hra_ppo::{AdvantageMode, TrainerConfig, TrainerField};
 
 const ENV: &str = "MiniGrid-MultiRoom-N2-S4-v0";
 const ENVS: usize = 2;
@@ -34,26 +34,6 @@ fn trainer(cfg: TrainerConfig, device: Device) -> ApdacTrainer {
     let venv = venv(cfg.seed);
     let resolved = resolve(cfg, venv.spec()).expect("resolves");
     ApdacTrainer::new(resolved, venv, device).expect("trainer")
-}
-
-/// Every metric that does not depend on the wall clock.
-fn deterministic(m: &UpdateMetrics) -> String {
-    format!(
-        "{} {} {} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
-        m.update,
-        m.global_step,
-        m.episodes,
-        m.episode_return,
-        m.policy_loss,
-        m.value_loss,
-        m.entropy,
-        m.value_loss_per_head,
-        m.explained_variance,
-        m.approx_kl,
-        m.clip_fraction,
-        m.grad_norm,
-        m.learning_rate
-    )
 }
 
 #[test]
@@ -122,7 +102,7 @@ fn same_seed_same_run_other_seed_other_run() {
     let run = |seed| {
         let mut t = trainer(small(AdvantageMode::HraHyp, seed), Device::flex());
         (0..2)
-            .map(|_| deterministic(&t.update().expect("update")))
+            .map(|_| t.update().expect("update").deterministic_fields())
             .collect::<Vec<_>>()
     };
     assert_eq!(run(3), run(3));
@@ -143,11 +123,14 @@ fn a_checkpoint_resumes_exactly() {
     let mut straight = trainer(cfg.clone(), Device::flex());
     straight.update().expect("update 1");
     let checkpoint = straight.checkpoint().expect("checkpoint");
-    let want = deterministic(&straight.update().expect("update 2"));
+    let want = straight.update().expect("update 2").deterministic_fields();
 
     let venv = venv(cfg.seed);
     let resolved = resolve(cfg, venv.spec()).expect("resolves");
     let mut resumed =
         ApdacTrainer::resume(resolved, venv, Device::flex(), &checkpoint).expect("resumes");
-    assert_eq!(deterministic(&resumed.update().expect("update 2")), want);
+    assert_eq!(
+        resumed.update().expect("update 2").deterministic_fields(),
+        want
+    );
 }

@@ -77,20 +77,13 @@ pub(crate) fn linear(
     rng: &mut StdRng,
     device: &Device,
 ) -> Linear {
-    // Drawn in PyTorch's `[out, in]` orientation, then transposed into Burn's layout.
-    let w_out_in = match how {
-        Init::Orthogonal(gain) => init::orthogonal(rng, d_out, d_in, gain),
-        Init::RowNormalized => init::row_normalized_normal(rng, d_out, d_in),
-        Init::XavierZeroBias => init::xavier_uniform(rng, d_in * d_out, d_in, d_out, 1.0),
-        Init::TorchDefault => init::torch_default_uniform(rng, d_in * d_out, d_in),
-    };
+    let weight = linear_weight(d_in, d_out, how, rng, device);
     let bias = match how {
         Init::TorchDefault => init::torch_default_uniform(rng, d_out, d_in),
         _ => vec![0.0; d_out],
     };
-    let w = init::transpose(&w_out_in, d_out, d_in);
     Linear {
-        weight: Param::from_data(TensorData::new(w, [d_in, d_out]), device),
+        weight,
         bias: Some(Param::from_data(TensorData::new(bias, [d_out]), device)),
     }
 }
@@ -104,6 +97,20 @@ pub(crate) fn linear_no_bias(
     rng: &mut StdRng,
     device: &Device,
 ) -> Linear {
+    Linear {
+        weight: linear_weight(d_in, d_out, how, rng, device),
+        bias: None,
+    }
+}
+
+/// A Linear's weight, drawn in PyTorch's `[out, in]` orientation, stored in Burn's `[in, out]`.
+fn linear_weight(
+    d_in: usize,
+    d_out: usize,
+    how: Init,
+    rng: &mut StdRng,
+    device: &Device,
+) -> Param<Tensor<2>> {
     let w_out_in = match how {
         Init::Orthogonal(gain) => init::orthogonal(rng, d_out, d_in, gain),
         Init::RowNormalized => init::row_normalized_normal(rng, d_out, d_in),
@@ -111,8 +118,5 @@ pub(crate) fn linear_no_bias(
         Init::TorchDefault => init::torch_default_uniform(rng, d_in * d_out, d_in),
     };
     let w = init::transpose(&w_out_in, d_out, d_in);
-    Linear {
-        weight: Param::from_data(TensorData::new(w, [d_in, d_out]), device),
-        bias: None,
-    }
+    Param::from_data(TensorData::new(w, [d_in, d_out]), device)
 }

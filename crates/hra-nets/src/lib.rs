@@ -421,36 +421,15 @@ impl ResolvedNet {
                     &mut rng,
                     device,
                 );
-                // Order of draws follows the author's module order: trunk, critic, actor.
-                let critic = layers::linear(
-                    cfg.hidden,
-                    num_heads,
-                    Init::Orthogonal(1.0),
-                    &mut rng,
-                    device,
-                );
-                let actor = layers::linear(
-                    cfg.hidden,
-                    num_actions,
-                    Init::Orthogonal(0.01),
-                    &mut rng,
-                    device,
-                );
-                (
-                    Trunk::Impala(trunk),
-                    PolicyHead {
-                        hidden: None,
-                        out: actor,
-                    },
-                    ValueHeads {
-                        hidden: None,
-                        out: critic,
-                    },
-                )
+                let (policy, values) =
+                    linear_heads(cfg.hidden, num_actions, num_heads, &mut rng, device);
+                (Trunk::Impala(trunk), policy, values)
             }
             Arch::Apdac => {
                 let channels = <[usize; 3]>::try_from(cfg.channels.as_slice())
                     .expect("NetConfig::resolve checked 3 channel counts");
+                // The author's order: trunk (shared, value branch, policy branch, fc_v, fc_p),
+                // then the heads (apdac.rs module docs).
                 let trunk = ApdacTrunk::new(
                     c,
                     [h, w],
@@ -460,33 +439,9 @@ impl ResolvedNet {
                     &mut rng,
                     device,
                 );
-                // The author's order: trunk (shared, value branch, policy branch, fc_v, fc_p),
-                // critic, actor (apdac.rs module docs).
-                let critic = layers::linear(
-                    cfg.hidden,
-                    num_heads,
-                    Init::Orthogonal(1.0),
-                    &mut rng,
-                    device,
-                );
-                let actor = layers::linear(
-                    cfg.hidden,
-                    num_actions,
-                    Init::Orthogonal(0.01),
-                    &mut rng,
-                    device,
-                );
-                (
-                    Trunk::Apdac(trunk),
-                    PolicyHead {
-                        hidden: None,
-                        out: actor,
-                    },
-                    ValueHeads {
-                        hidden: None,
-                        out: critic,
-                    },
-                )
+                let (policy, values) =
+                    linear_heads(cfg.hidden, num_actions, num_heads, &mut rng, device);
+                (Trunk::Apdac(trunk), policy, values)
             }
             Arch::MinigridCnn => {
                 let emb = minigrid_cnn::embedding_size(h, w)
@@ -519,6 +474,29 @@ impl ResolvedNet {
             obs_scale: cfg.obs_scale,
         }
     }
+}
+
+/// The one-layer heads of the IMPALA and APDAC nets (§1.3), drawn in the author's module order:
+/// critic `Linear(hidden → H)` orthogonal gain 1, then actor `Linear(hidden → A)` gain 0.01.
+fn linear_heads(
+    hidden: usize,
+    num_actions: usize,
+    num_heads: usize,
+    rng: &mut StdRng,
+    device: &Device,
+) -> (PolicyHead, ValueHeads) {
+    let critic = layers::linear(hidden, num_heads, Init::Orthogonal(1.0), rng, device);
+    let actor = layers::linear(hidden, num_actions, Init::Orthogonal(0.01), rng, device);
+    (
+        PolicyHead {
+            hidden: None,
+            out: actor,
+        },
+        ValueHeads {
+            hidden: None,
+            out: critic,
+        },
+    )
 }
 
 impl ActorCritic {

@@ -210,6 +210,21 @@ pub struct UpdateMetrics {
     pub times: PhaseTimes,
 }
 
+impl UpdateMetrics {
+    /// Every field except the wall-clock ones (`sps`, `times`), as text: what the same seed on
+    /// the same CPU backend reproduces, and a resumed run equals (text, so NaN equals NaN).
+    pub fn deterministic_fields(&self) -> String {
+        format!(
+            "{:?}",
+            Self {
+                sps: 0.0,
+                times: PhaseTimes::default(),
+                ..self.clone()
+            }
+        )
+    }
+}
+
 /// Sums of the per-minibatch statistics of one update; [`UpdateMetrics`] reports their means.
 #[derive(Debug, Default)]
 struct MinibatchSums {

@@ -237,41 +237,20 @@ fn run_metrics(seed: u64, device: Device) -> Vec<UpdateMetrics> {
     (0..3).map(|_| trainer.update().expect("update")).collect()
 }
 
-/// The metrics that do not depend on the wall clock.
-fn deterministic_part(m: &UpdateMetrics) -> String {
-    format!(
-        "{} {} {} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?} {:?}",
-        m.update,
-        m.global_step,
-        m.episodes,
-        m.episode_return,
-        m.episode_length,
-        m.policy_loss,
-        m.value_loss,
-        m.entropy,
-        m.value_loss_per_head,
-        m.explained_variance,
-        m.approx_kl,
-        m.clip_fraction,
-        m.grad_norm,
-        m.learning_rate
-    )
-}
-
 #[test]
 fn same_seed_same_metrics_different_seed_different_metrics() {
     let a: Vec<String> = run_metrics(3, Device::flex())
         .iter()
-        .map(deterministic_part)
+        .map(|m| m.deterministic_fields())
         .collect();
     let b: Vec<String> = run_metrics(3, Device::flex())
         .iter()
-        .map(deterministic_part)
+        .map(|m| m.deterministic_fields())
         .collect();
     assert_eq!(a, b);
     let c: Vec<String> = run_metrics(4, Device::flex())
         .iter()
-        .map(deterministic_part)
+        .map(|m| m.deterministic_fields())
         .collect();
     assert_ne!(a, c);
 }
