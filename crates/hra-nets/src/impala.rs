@@ -9,6 +9,17 @@ use burn::tensor::activation::relu;
 use rand::rngs::StdRng;
 
 use crate::layers::{self, Init};
+use crate::nhwc_ops;
+
+/// A 3×3 same `Conv2d` of this trunk applied to channels-last input through
+/// [`nhwc_ops::conv3x3_same`] (same weights, same function).
+///
+/// # Shapes
+/// `x: [B, H, W, C] -> [B, H, W, O]`
+pub(crate) fn conv3x3_nhwc(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
+    let bias = conv.bias.as_ref().expect("the IMPALA convs have a bias");
+    nhwc_ops::conv3x3_same(x, conv.weight.val(), bias.val())
+}
 
 /// Residual block of §1.3: two 3×3 same convs at the stage's channel count.
 ///
@@ -38,6 +49,16 @@ impl ResBlock {
         let s = if self.relu_skip { relu(x) } else { x }; // [B, C, H, W]
         let y = self.conv0.forward(relu(s.clone())); // [B, C, H, W] (relu(relu(x)) = relu(x))
         s + self.conv1.forward(relu(y)) // [B, C, H, W]
+    }
+
+    /// [`Self::forward`] on channels-last input through the NHWC kernels.
+    ///
+    /// # Shapes
+    /// `x: [B, H, W, C] -> [B, H, W, C]`
+    pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<4> {
+        let s = if self.relu_skip { relu(x) } else { x };
+        let y = conv3x3_nhwc(&self.conv0, relu(s.clone()));
+        s + conv3x3_nhwc(&self.conv1, relu(y))
     }
 }
 
@@ -77,6 +98,22 @@ impl ConvSequence {
         let x = self.pool.forward(x); // [B, Cout, ceil(H/2), ceil(W/2)]
         let x = self.res0.forward(x); // same
         self.res1.forward(x) // same
+    }
+
+    /// [`Self::forward`] on channels-last input through the NHWC kernels.
+    ///
+    /// # Shapes
+    /// `x: [B, H, W, Cin] -> [B, ceil(H/2), ceil(W/2), Cout]`
+    pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<4> {
+        let bias = self
+            .conv
+            .bias
+            .as_ref()
+            .expect("the IMPALA convs have a bias");
+        // conv + pool fused: [B, ceil(H/2), ceil(W/2), Cout]
+        let x = nhwc_ops::conv3x3_same_max_pool(x, self.conv.weight.val(), bias.val());
+        let x = self.res0.forward_nhwc(x);
+        self.res1.forward_nhwc(x)
     }
 }
 
@@ -119,9 +156,20 @@ impl ImpalaTrunk {
 
     /// # Shapes
     /// `x: [B, C, H, W] -> [B, hidden]`
+    ///
+    /// On flex and ndarray the stages run channels-last through [`nhwc_ops`] (the same function
+    /// with hand-written kernels, docs/performance.md); elsewhere through Burn's modules.
     pub fn forward(&self, mut x: Tensor<4>) -> Tensor<2> {
-        for stage in &self.stages {
-            x = stage.forward(x); // [B, c_i, h_i, w_i]
+        if nhwc_ops::supports(&x.device()) {
+            let mut y = x.permute([0, 2, 3, 1]); // [B, H, W, C]
+            for stage in &self.stages {
+                y = stage.forward_nhwc(y); // [B, h_i, w_i, c_i]
+            }
+            x = y.permute([0, 3, 1, 2]); // [B, C, h, w] for PyTorch's flatten order
+        } else {
+            for stage in &self.stages {
+                x = stage.forward(x); // [B, c_i, h_i, w_i]
+            }
         }
         let x = relu(x.flatten::<2>(1, 3)); // [B, C·h·w], channel-major like PyTorch
         relu(self.fc.forward(x)) // [B, hidden]

@@ -22,6 +22,8 @@ pub mod impala;
 pub mod init;
 mod layers;
 pub mod minigrid_cnn;
+pub mod nhwc_kernels;
+pub mod nhwc_ops;
 pub mod patch_conv;
 
 use burn::module::Param;
@@ -648,5 +650,7 @@ pub fn obs_to_tensor(
 
 #[cfg(test)]
 mod apdac_tests;
+#[cfg(test)]
+mod nhwc_tests;
 #[cfg(test)]
 mod tests;
