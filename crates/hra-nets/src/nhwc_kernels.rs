@@ -169,31 +169,39 @@ fn unfold3x3(images: &[f32], height: usize, width: usize, channels: usize, patch
     }
 }
 
-/// [`unfold3x3`] for a channel count known at compile time: each pixel moves as one `[f32; C]`.
-fn unfold3x3_fixed<const C: usize>(
-    images: &[f32],
-    height: usize,
-    width: usize,
-    patches: &mut [f32],
-) {
+/// [`unfold3x3`] for a channel count known at compile time: each pixel moves as one `[f32; C]`,
+/// and each kernel tap `(ky, kx)` is one branch-free strided copy of a source row.
+fn unfold3x3_fixed<const C: usize>(images: &[f32], height: usize, width: usize, patches: &mut [f32]) {
     let (pixels, _) = images.as_chunks::<C>();
     let (rows, _) = patches.as_chunks_mut::<C>();
     let hw = height * width;
     for (image, image_rows) in pixels.chunks_exact(hw).zip(rows.chunks_exact_mut(9 * hw)) {
         for y in 0..height {
-            for x in 0..width {
-                let row = &mut image_rows[(y * width + x) * 9..][..9];
-                for ky in 0..3 {
-                    let sy = (y + ky).wrapping_sub(1);
+            let out_rows = &mut image_rows[y * width * 9..][..width * 9];
+            for ky in 0..3 {
+                let sy = (y + ky).wrapping_sub(1);
+                if sy >= height {
                     for kx in 0..3 {
-                        let sx = (x + kx).wrapping_sub(1);
-                        row[ky * 3 + kx] = if sy < height && sx < width {
-                            image[sy * width + sx]
-                        } else {
-                            [0.0; C]
-                        };
+                        for x in 0..width {
+                            out_rows[x * 9 + ky * 3 + kx] = [0.0; C];
+                        }
                     }
+                    continue;
                 }
+                let src = &image[sy * width..][..width];
+                // kx = 0 reads x − 1: zero at x = 0.
+                out_rows[ky * 3] = [0.0; C];
+                for x in 1..width {
+                    out_rows[x * 9 + ky * 3] = src[x - 1];
+                }
+                for x in 0..width {
+                    out_rows[x * 9 + ky * 3 + 1] = src[x];
+                }
+                // kx = 2 reads x + 1: zero at x = W − 1.
+                for x in 0..width - 1 {
+                    out_rows[x * 9 + ky * 3 + 2] = src[x + 1];
+                }
+                out_rows[(width - 1) * 9 + ky * 3 + 2] = [0.0; C];
             }
         }
     }
@@ -537,6 +545,61 @@ pub fn conv3x3_backward(
 /// row-major order, NaN winning like PyTorch), which [`unpool_images`] routes the gradient to.
 /// `y` and `arg` are `shape.pooled()`.
 fn pool_images(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
+    match shape.channels {
+        16 => pool_images_fixed::<16>(x, shape, y, arg),
+        32 => pool_images_fixed::<32>(x, shape, y, arg),
+        64 => pool_images_fixed::<64>(x, shape, y, arg),
+        _ => pool_images_any(x, shape, y, arg),
+    }
+}
+
+/// [`pool_images`] for a channel count known at compile time: the running maximum and its
+/// position live in `[_; C]` registers.
+fn pool_images_fixed<const C: usize>(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
+    let (h, w) = (shape.height, shape.width);
+    let out = shape.pooled();
+    let (oh, ow) = (out.height, out.width);
+    let (pixels, _) = x.as_chunks::<C>();
+    let (y_pixels, _) = y.as_chunks_mut::<C>();
+    let (arg_pixels, _) = arg.as_chunks_mut::<C>();
+    for ((x_img, y_img), arg_img) in pixels
+        .chunks_exact(h * w)
+        .zip(y_pixels.chunks_exact_mut(oh * ow))
+        .zip(arg_pixels.chunks_exact_mut(oh * ow))
+    {
+        for i in 0..oh {
+            for j in 0..ow {
+                // PyTorch starts from −∞ at the first in-image position of the window.
+                let mut best = [f32::NEG_INFINITY; C];
+                let mut best_k = [(usize::from(i == 0) * 3 + usize::from(j == 0)) as u8; C];
+                for ky in 0..3 {
+                    let sy = (2 * i + ky).wrapping_sub(1);
+                    if sy >= h {
+                        continue;
+                    }
+                    for kx in 0..3 {
+                        let sx = (2 * j + kx).wrapping_sub(1);
+                        if sx >= w {
+                            continue;
+                        }
+                        let k = (ky * 3 + kx) as u8;
+                        let src = &x_img[sy * w + sx];
+                        for c in 0..C {
+                            let wins = src[c] > best[c] || src[c].is_nan();
+                            best[c] = if wins { src[c] } else { best[c] };
+                            best_k[c] = if wins { k } else { best_k[c] };
+                        }
+                    }
+                }
+                y_img[i * ow + j] = best;
+                arg_img[i * ow + j] = best_k;
+            }
+        }
+    }
+}
+
+/// [`pool_images`] for any channel count.
+fn pool_images_any(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
     let (h, w, c) = (shape.height, shape.width, shape.channels);
     let out = shape.pooled();
     let (oh, ow) = (out.height, out.width);
