@@ -18,6 +18,44 @@ use std::mem::MaybeUninit;
 use gemm::{Parallelism, gemm};
 use rayon::prelude::*;
 
+/// Defines `fn $name(args)` that runs the `#[inline(always)]` body `$portable(args)` compiled
+/// for the widest vector unit the CPU has (AVX-512, else AVX2 + FMA, checked at run time), else
+/// for the build's baseline target. The binary targets baseline x86-64 (SSE2), so without this
+/// the copies and the pool's selects ran four floats at a time; gemm dispatches its own kernels
+/// the same way.
+macro_rules! simd_kernel {
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) => $portable:ident) => {
+        $(#[$meta])*
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx512f,avx512bw,avx512vl,avx2,fma")]
+                fn avx512($($arg: $ty),*) {
+                    $portable($($arg),*)
+                }
+                #[target_feature(enable = "avx2,fma")]
+                fn avx2($($arg: $ty),*) {
+                    $portable($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512bw")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+                {
+                    // SAFETY: the CPU has the features `avx512` is compiled for.
+                    return unsafe { avx512($($arg),*) };
+                }
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: the CPU has the features `avx2` is compiled for.
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $portable($($arg),*)
+        }
+    };
+}
+
 /// Shape of a batch of channels-last images.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Nhwc {
@@ -157,9 +195,15 @@ fn flip_packed_weight(packed: &[f32], c_in: usize, c_out: usize) -> Vec<f32> {
     flipped
 }
 
-/// im2col of whole images for a 3×3 same kernel:
-/// `patches[(n·H + y)·W + x, (ky·3 + kx)·C + c] = img_n[y + ky − 1, x + kx − 1, c]`, zero outside.
-fn unfold3x3(images: &[f32], height: usize, width: usize, channels: usize, patches: &mut [f32]) {
+simd_kernel! {
+    /// im2col of whole images for a 3×3 same kernel:
+    /// `patches[(n·H + y)·W + x, (ky·3 + kx)·C + c] = img_n[y + ky − 1, x + kx − 1, c]`, zero outside.
+    fn unfold3x3(images: &[f32], height: usize, width: usize, channels: usize, patches: &mut [f32])
+        => unfold3x3_portable
+}
+
+#[inline(always)]
+fn unfold3x3_portable(images: &[f32], height: usize, width: usize, channels: usize, patches: &mut [f32]) {
     match channels {
         3 => unfold3x3_fixed::<3>(images, height, width, patches),
         16 => unfold3x3_fixed::<16>(images, height, width, patches),
@@ -171,6 +215,7 @@ fn unfold3x3(images: &[f32], height: usize, width: usize, channels: usize, patch
 
 /// [`unfold3x3`] for a channel count known at compile time: each pixel moves as one `[f32; C]`,
 /// and each kernel tap `(ky, kx)` is one branch-free strided copy of a source row.
+#[inline(always)]
 fn unfold3x3_fixed<const C: usize>(images: &[f32], height: usize, width: usize, patches: &mut [f32]) {
     let (pixels, _) = images.as_chunks::<C>();
     let (rows, _) = patches.as_chunks_mut::<C>();
@@ -208,6 +253,7 @@ fn unfold3x3_fixed<const C: usize>(images: &[f32], height: usize, width: usize, 
 }
 
 /// [`unfold3x3`] for any channel count.
+#[inline(always)]
 fn unfold3x3_any(images: &[f32], height: usize, width: usize, c: usize, patches: &mut [f32]) {
     let row_len = 9 * c;
     let image_len = height * width * c;
@@ -539,12 +585,17 @@ pub fn conv3x3_backward(
     }
 }
 
-/// 3×3 max-pool, stride 2, padding 1 that never wins (PyTorch `MaxPool2d(3, 2, 1)`) of whole
-/// images: `y[b, i, j, c] = max_{ky, kx ∈ 0..3, inside} x[b, 2i + ky − 1, 2j + kx − 1, c]`,
-/// together with the winning window position `ky·3 + kx` per output (the first maximum in
-/// row-major order, NaN winning like PyTorch), which [`unpool_images`] routes the gradient to.
-/// `y` and `arg` are `shape.pooled()`.
-fn pool_images(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
+simd_kernel! {
+    /// 3×3 max-pool, stride 2, padding 1 that never wins (PyTorch `MaxPool2d(3, 2, 1)`) of whole
+    /// images: `y[b, i, j, c] = max_{ky, kx ∈ 0..3, inside} x[b, 2i + ky − 1, 2j + kx − 1, c]`,
+    /// together with the winning window position `ky·3 + kx` per output (the first maximum in
+    /// row-major order, NaN winning like PyTorch), which [`unpool_images`] routes the gradient to.
+    /// `y` and `arg` are `shape.pooled()`.
+    fn pool_images(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) => pool_images_portable
+}
+
+#[inline(always)]
+fn pool_images_portable(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
     match shape.channels {
         16 => pool_images_fixed::<16>(x, shape, y, arg),
         32 => pool_images_fixed::<32>(x, shape, y, arg),
@@ -555,6 +606,7 @@ fn pool_images(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
 
 /// [`pool_images`] for a channel count known at compile time: the running maximum and its
 /// position live in `[_; C]` registers.
+#[inline(always)]
 fn pool_images_fixed<const C: usize>(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
     let (h, w) = (shape.height, shape.width);
     let out = shape.pooled();
@@ -585,7 +637,8 @@ fn pool_images_fixed<const C: usize>(x: &[f32], shape: Nhwc, y: &mut [f32], arg:
                         let k = (ky * 3 + kx) as u8;
                         let src = &x_img[sy * w + sx];
                         for c in 0..C {
-                            let wins = src[c] > best[c] || src[c].is_nan();
+                            // `|`, not `||`: no branch, so the loop vectorises.
+                            let wins = (src[c] > best[c]) | src[c].is_nan();
                             best[c] = if wins { src[c] } else { best[c] };
                             best_k[c] = if wins { k } else { best_k[c] };
                         }
@@ -599,6 +652,7 @@ fn pool_images_fixed<const C: usize>(x: &[f32], shape: Nhwc, y: &mut [f32], arg:
 }
 
 /// [`pool_images`] for any channel count.
+#[inline(always)]
 fn pool_images_any(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
     let (h, w, c) = (shape.height, shape.width, shape.channels);
     let out = shape.pooled();
@@ -629,7 +683,7 @@ fn pool_images_any(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
                         let k = (ky * 3 + kx) as u8;
                         let src = &x_img[(sy * w + sx) * c..][..c];
                         for ((m, mk), &v) in best.iter_mut().zip(best_k.iter_mut()).zip(src) {
-                            let wins = v > *m || v.is_nan();
+                            let wins = (v > *m) | v.is_nan();
                             *m = if wins { v } else { *m };
                             *mk = if wins { k } else { *mk };
                         }
@@ -640,10 +694,15 @@ fn pool_images_any(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
     }
 }
 
-/// The pool's backward pass for whole images, overwriting `dx` (`shape` is the pool's input):
-/// each output gradient goes to the position that won its window,
-/// `∂L/∂x[b, 2i + ky − 1, 2j + kx − 1, c] += dy[b, i, j, c]`; overlapping windows add up.
-fn unpool_images(dy: &[f32], arg: &[u8], shape: Nhwc, dx: &mut [f32]) {
+simd_kernel! {
+    /// The pool's backward pass for whole images, overwriting `dx` (`shape` is the pool's input):
+    /// each output gradient goes to the position that won its window,
+    /// `∂L/∂x[b, 2i + ky − 1, 2j + kx − 1, c] += dy[b, i, j, c]`; overlapping windows add up.
+    fn unpool_images(dy: &[f32], arg: &[u8], shape: Nhwc, dx: &mut [f32]) => unpool_images_portable
+}
+
+#[inline(always)]
+fn unpool_images_portable(dy: &[f32], arg: &[u8], shape: Nhwc, dx: &mut [f32]) {
     let (w, c) = (shape.width, shape.channels);
     let out = shape.pooled();
     let (oh, ow) = (out.height, out.width);
