@@ -156,3 +156,36 @@ fn probe(device: Device) -> Result<Device, String> {
         }
     }
 }
+
+/// The environment variable that switches the IMPALA/APDAC trunks' CPU kernels
+/// (docs/performance.md): `nhwc` (the default) or `burn`.
+pub const CPU_KERNELS_VAR: &str = "HRA_CPU_KERNELS";
+
+/// The CPU kernels a `--kernels` argument or [`CPU_KERNELS_VAR`] names.
+///
+/// # Errors
+/// An [`InputError`](crate::InputError) naming `what` and the two spellings.
+pub fn parse_cpu_kernels(what: &str, name: &str) -> anyhow::Result<hra_nets::nhwc_ops::CpuKernels> {
+    use hra_nets::nhwc_ops::CpuKernels;
+    CpuKernels::ALL
+        .into_iter()
+        .find(|k| k.name() == name)
+        .ok_or_else(|| {
+            crate::InputError::new(format!(
+                "{what} {name}: unknown CPU kernels; use nhwc (channels-last, the default) or burn (Burn's Conv2d/MaxPool2d)"
+            ))
+        })
+}
+
+/// Applies [`CPU_KERNELS_VAR`] when it is set (called once in `main`).
+///
+/// # Errors
+/// When its value is neither `nhwc` nor `burn`.
+pub fn apply_cpu_kernels_var() -> anyhow::Result<()> {
+    if let Some(value) = std::env::var_os(CPU_KERNELS_VAR) {
+        let value = value.to_string_lossy();
+        let kernels = parse_cpu_kernels(&format!("{CPU_KERNELS_VAR}="), &value)?;
+        hra_nets::nhwc_ops::set_cpu_kernels(kernels);
+    }
+    Ok(())
+}

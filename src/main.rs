@@ -67,7 +67,7 @@ pub fn print_stdout(text: &str) -> anyhow::Result<()> {
 fn main() -> ExitCode {
     allocator::keep_freed_memory();
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = backend::apply_cpu_kernels_var().and_then(|()| match cli.command {
         Command::Advantages(args) => commands::advantages::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Env(args) => commands::env::run(args),
@@ -76,7 +76,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => commands::bench::run(args),
         Command::Sweep(args) => commands::sweep::run(args),
         Command::Report(args) => commands::report::run(args),
-    };
+    });
     match result {
         Ok(code) => code,
         Err(err) => {

@@ -1,5 +1,5 @@
 //! `hra bench train-step|infer --net impala|apdac|minigrid-cnn --size S --batch B --heads H
-//! --threads T [--backend B] [--json]`: how fast this machine runs a network as PPO uses it
+//! --threads T [--backend B] [--kernels nhwc|burn] [--json]`: how fast this machine runs a network as PPO uses it
 //! ([`hra_ppo::throughput`]): samples per second (the median of timed blocks) and, for the
 //! training step, where its time goes (forward + loss, backward, clipping, Adam).
 
@@ -53,6 +53,10 @@ struct Settings {
     /// Backend: flex, ndarray or wgpu.
     #[arg(long, default_value = "flex")]
     backend: String,
+    /// CPU kernels of the IMPALA/APDAC convolutions: nhwc (channels-last, the default) or burn
+    /// (Burn's Conv2d/MaxPool2d); overrides HRA_CPU_KERNELS.
+    #[arg(long)]
+    kernels: Option<String>,
     /// Timed blocks; the reported speed is their median.
     #[arg(long, default_value_t = 5)]
     blocks: usize,
@@ -90,6 +94,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
             return Err(InputError::new(format!("{flag} 0: must be at least 1")));
         }
     }
+    if let Some(name) = &settings.kernels {
+        hra_nets::nhwc_ops::set_cpu_kernels(backend::parse_cpu_kernels("--kernels", name)?);
+    }
+    // What the trunk really runs: Burn's modules on a backend without the NHWC kernels (wgpu).
+    let kernels = if hra_nets::nhwc_ops::enabled_on(&device) { "nhwc" } else { "burn" };
     let batch = settings
         .batch
         .unwrap_or(if name == "infer" { 64 } else { 256 });
@@ -155,6 +164,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "actions": settings.actions,
         "threads": settings.threads,
         "backend": backend,
+        "kernels": kernels,
         "parameters": parameters,
         "blocks": settings.blocks,
         "samples_per_s": samples_per_s,
@@ -176,7 +186,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             )
         });
         format!(
-            "{name} {} {}x{}x3 batch {batch} heads {} on {backend} ({} threads): {samples_per_s:.1} samples/s (median of {} blocks, {:.1}–{:.1}){split}\n",
+            "{name} {} {}x{}x3 batch {batch} heads {} on {backend} ({kernels} kernels, {} threads): {samples_per_s:.1} samples/s (median of {} blocks, {:.1}–{:.1}){split}\n",
             settings.net,
             settings.size,
             settings.size,

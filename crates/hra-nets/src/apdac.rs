@@ -30,7 +30,8 @@ use burn::prelude::*;
 use burn::tensor::activation::{relu, sigmoid};
 use rand::rngs::StdRng;
 
-use crate::impala::{ConvSequence, stage_out};
+use crate::impala::{ConvSequence, conv3x3_nhwc, stage_out};
+use crate::nhwc_ops;
 use crate::layers::{self, Init};
 
 /// SE reduction ratio `r` (§2.1): the bottleneck has `C / r` units (rounded down, as PyTorch's
@@ -63,6 +64,18 @@ impl SqueezeExcite {
         let z = relu(self.fc1.forward(squeezed)); // [B, C/8]
         let gate = sigmoid(self.fc2.forward(z)).reshape([b, c, 1, 1]); // [B, C, 1, 1]
         x * gate // [B, C, H, W] (gate broadcast over H, W)
+    }
+
+    /// [`Self::forward`] on channels-last input.
+    ///
+    /// # Shapes
+    /// `x: [B, H, W, C] -> [B, H, W, C]`
+    pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<4> {
+        let [b, _, _, c] = x.dims();
+        let squeezed = x.clone().flatten::<3>(1, 2).mean_dim(1).reshape([b, c]); // [B, C]
+        let z = relu(self.fc1.forward(squeezed)); // [B, C/8]
+        let gate = sigmoid(self.fc2.forward(z)).reshape([b, 1, 1, c]); // [B, 1, 1, C]
+        x * gate
     }
 }
 
@@ -98,6 +111,16 @@ impl AttnResBlock {
         let y = self.conv0.forward(relu(s.clone())); // [B, C, H, W] (relu(relu(x)) = relu(x))
         let u = self.se.forward(self.conv1.forward(relu(y))); // [B, C, H, W]
         s + u
+    }
+
+    /// [`Self::forward`] on channels-last input through the NHWC kernels.
+    ///
+    /// # Shapes
+    /// `x: [B, H, W, C] -> [B, H, W, C]`
+    pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<4> {
+        let s = if self.relu_skip { relu(x) } else { x };
+        let y = conv3x3_nhwc(&self.conv0, relu(s.clone()));
+        s + self.se.forward_nhwc(conv3x3_nhwc(&self.conv1, relu(y)))
     }
 }
 
@@ -165,6 +188,21 @@ impl ApdacBranch {
         let x = relu(x.flatten::<2>(1, 3)); // [B, C·h'·w'], channel-major like PyTorch
         relu(self.fc.forward(x)) // [B, hidden]
     }
+
+    /// [`Self::forward`] on channels-last input through the NHWC kernels (conv and pool fused).
+    ///
+    /// # Shapes
+    /// `x: [B, h, w, Cin] -> [B, hidden]`
+    pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<2> {
+        let x = self.se_in.forward_nhwc(x);
+        let bias = self.conv.bias.as_ref().expect("the APDAC convs have a bias");
+        let x = nhwc_ops::conv3x3_same_max_pool(x, self.conv.weight.val(), bias.val());
+        let x = self.se_pool.forward_nhwc(x);
+        let x = self.res0.forward_nhwc(x);
+        let x = self.res1.forward_nhwc(x); // [B, h', w', C]
+        let x = relu(x.permute([0, 3, 1, 2]).flatten::<2>(1, 3)); // PyTorch's (C, h, w) order
+        relu(self.fc.forward(x)) // [B, hidden]
+    }
 }
 
 /// The APDAC body: two shared IMPALA stages ([`ConvSequence`]), then the value and the policy
@@ -230,7 +268,10 @@ impl ApdacTrunk {
     /// # Shapes
     /// `x: [B, C, H, W] -> [B, hidden]`
     pub fn policy_feature(&self, x: Tensor<4>) -> Tensor<2> {
-        self.policy.forward(self.shared(x))
+        match self.shared_nhwc(&x) {
+            Some(shared) => self.policy.forward_nhwc(shared),
+            None => self.policy.forward(self.shared(x)),
+        }
     }
 
     /// The value branch's feature alone (the policy branch is not computed).
@@ -238,7 +279,26 @@ impl ApdacTrunk {
     /// # Shapes
     /// `x: [B, C, H, W] -> [B, hidden]`
     pub fn value_feature(&self, x: Tensor<4>) -> Tensor<2> {
-        self.value.forward(self.shared(x))
+        match self.shared_nhwc(&x) {
+            Some(shared) => self.value.forward_nhwc(shared),
+            None => self.value.forward(self.shared(x)),
+        }
+    }
+
+    /// The shared stages' output channels-last, on a device that runs the NHWC kernels
+    /// ([`nhwc_ops::enabled_on`]); `None` elsewhere.
+    ///
+    /// # Shapes
+    /// `x: [B, C, H, W] -> [B, H/4, W/4, c2]`
+    fn shared_nhwc(&self, x: &Tensor<4>) -> Option<Tensor<4>> {
+        if !nhwc_ops::enabled_on(&x.device()) {
+            return None;
+        }
+        let mut y = x.clone().permute([0, 2, 3, 1]);
+        for stage in &self.stages {
+            y = stage.forward_nhwc(y);
+        }
+        Some(y)
     }
 
     /// `(policy feature, value feature)`; the shared stages run once and feed both branches, so
@@ -247,6 +307,10 @@ impl ApdacTrunk {
     /// # Shapes
     /// `x: [B, C, H, W] -> ([B, hidden], [B, hidden])`
     pub fn forward(&self, x: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
+        if let Some(shared) = self.shared_nhwc(&x) {
+            let value = self.value.forward_nhwc(shared.clone()); // [B, hidden]
+            return (self.policy.forward_nhwc(shared), value);
+        }
         let x = self.shared(x); // [B, c2, H/4, W/4]
         let value = self.value.forward(x.clone()); // [B, hidden]
         let policy = self.policy.forward(x); // [B, hidden]

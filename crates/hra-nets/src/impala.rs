@@ -160,7 +160,7 @@ impl ImpalaTrunk {
     /// On flex and ndarray the stages run channels-last through [`nhwc_ops`] (the same function
     /// with hand-written kernels, docs/performance.md); elsewhere through Burn's modules.
     pub fn forward(&self, mut x: Tensor<4>) -> Tensor<2> {
-        if nhwc_ops::supports(&x.device()) {
+        if nhwc_ops::enabled_on(&x.device()) {
             let mut y = x.permute([0, 2, 3, 1]); // [B, H, W, C]
             for stage in &self.stages {
                 y = stage.forward_nhwc(y); // [B, h_i, w_i, c_i]

@@ -10,12 +10,15 @@
 //! not change); it is packed per call, which costs `9·C·O` floats.
 //!
 //! [`supports`] says whether a device runs these ops; other backends (wgpu) keep Burn's modules.
+//! [`set_cpu_kernels`] switches the trunks back to Burn's modules on CPU too (a process-wide
+//! choice like PyTorch's `torch.backends.mkldnn.enabled`, for comparisons and as an escape hatch).
 
 // burn-ndarray is deprecated upstream; hra still supports it as a backend.
 #![allow(deprecated)]
 
 use std::borrow::Cow;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use burn::backend::autodiff::checkpoint::base::Checkpointer;
 use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
@@ -57,6 +60,51 @@ pub trait NhwcOps: burn::backend::Backend {
         weight: FloatTensor<Self>,
         bias: FloatTensor<Self>,
     ) -> FloatTensor<Self>;
+}
+
+/// Which implementation the IMPALA and APDAC trunks use on a CPU backend.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CpuKernels {
+    /// This module's channels-last kernels (the default).
+    Nhwc,
+    /// Burn's `Conv2d` and `MaxPool2d`, channels-first.
+    Burn,
+}
+
+impl CpuKernels {
+    /// Both, in their command-line spelling.
+    pub const ALL: [CpuKernels; 2] = [CpuKernels::Nhwc, CpuKernels::Burn];
+
+    /// The command-line spelling.
+    pub fn name(self) -> &'static str {
+        match self {
+            CpuKernels::Nhwc => "nhwc",
+            CpuKernels::Burn => "burn",
+        }
+    }
+}
+
+static BURN_KERNELS_ON_CPU: AtomicBool = AtomicBool::new(false);
+
+/// Chooses the CPU implementation for the whole process (both give the same function within
+/// float rounding). Set it before building or running models: a switch mid-step is not defined.
+pub fn set_cpu_kernels(kernels: CpuKernels) {
+    BURN_KERNELS_ON_CPU.store(kernels == CpuKernels::Burn, Ordering::Relaxed);
+}
+
+/// The implementation [`set_cpu_kernels`] chose.
+pub fn cpu_kernels() -> CpuKernels {
+    if BURN_KERNELS_ON_CPU.load(Ordering::Relaxed) {
+        CpuKernels::Burn
+    } else {
+        CpuKernels::Nhwc
+    }
+}
+
+/// Whether the trunks run `device`'s convolutions through [`NhwcOps`]: [`supports`] and not
+/// switched off by [`set_cpu_kernels`].
+pub fn enabled_on(device: &Device) -> bool {
+    cpu_kernels() == CpuKernels::Nhwc && supports(device)
 }
 
 /// Whether `device` (with or without autodiff) runs [`NhwcOps`]: flex and ndarray do.
@@ -131,29 +179,20 @@ impl HostFloats for burn::backend::Flex {
 #[cfg(feature = "ndarray")]
 impl HostFloats for burn::backend::NdArray {
     fn host(tensor: &FloatTensor<Self>) -> Cow<'_, [f32]> {
-        use burn::backend::ops::FloatTensorOps;
-        let data =
-            ready(Self::float_into_data(tensor.clone())).expect("ndarray reads its own memory");
-        Cow::Owned(
-            data.try_into_vec::<f32>()
-                .ok()
-                .expect("the NHWC kernels run on f32 tensors"),
-        )
+        use burn::backend::ndarray::NdArrayTensor;
+        let NdArrayTensor::F32(storage) = tensor else {
+            panic!("the NHWC kernels run on f32 tensors, got {:?}", tensor.dtype());
+        };
+        // Borrowed in standard layout; a strided view (a permuted input) is copied in order.
+        let view = storage.view();
+        match view.to_slice() {
+            Some(values) => Cow::Borrowed(values),
+            None => Cow::Owned(view.iter().copied().collect()),
+        }
     }
 
     fn from_host(values: Vec<f32>, shape: Vec<usize>) -> FloatTensor<Self> {
         burn::backend::ndarray::NdArrayTensor::from_data(TensorData::new(values, shape))
-    }
-}
-
-/// The value of a future that is ready at once (a CPU backend's reads).
-#[cfg(feature = "ndarray")]
-fn ready<T>(future: impl Future<Output = T>) -> T {
-    let mut future = std::pin::pin!(future);
-    let mut cx = std::task::Context::from_waker(std::task::Waker::noop());
-    match future.as_mut().poll(&mut cx) {
-        std::task::Poll::Ready(value) => value,
-        std::task::Poll::Pending => panic!("a CPU backend's read was not ready"),
     }
 }
 

@@ -245,3 +245,37 @@ fn weight_packing_round_trips() {
     );
     assert_eq!(nhwc_kernels::unpack_conv3x3_weight(&packed, 3, 5), oihw);
 }
+
+/// The APDAC trunk (shared stages, two attention branches) on the NHWC path equals its Burn
+/// path, forward and backward.
+#[test]
+fn apdac_trunk_nhwc_equals_burn_path() {
+    use crate::apdac::ApdacTrunk;
+    for device in devices() {
+        let device = device.autodiff();
+        let mut rng = StdRng::seed_from_u64(11);
+        let trunk = ApdacTrunk::new(3, [20, 20], [16, 32, 32], 64, true, &mut rng, &device);
+        let x = Tensor::<4>::random([4, 3, 20, 20], Distribution::Normal(0.0, 1.0), &device)
+            .require_grad();
+        // Burn path: the NCHW modules called directly.
+        let shared = trunk.shared(x.clone());
+        let (ref_p, ref_v) = (trunk.policy.forward(shared.clone()), trunk.value.forward(shared));
+        let probe_p = Tensor::<2>::random(ref_p.dims(), Distribution::Normal(0.0, 1.0), &device);
+        let probe_v = Tensor::<2>::random(ref_v.dims(), Distribution::Normal(0.0, 1.0), &device);
+        let loss = (ref_p.clone() * probe_p.clone()).sum() + (ref_v.clone() * probe_v.clone()).sum();
+        let grads = loss.backward();
+        let ref_dx = x.grad(&grads).unwrap();
+        let ref_dw = trunk.policy.res1.conv1.weight.val().grad(&grads).unwrap();
+
+        let x2 = x.clone().detach().require_grad();
+        let (p, v) = trunk.forward(x2.clone()); // NHWC on flex and ndarray
+        assert!(rel_err(&p, &ref_p) < 1e-5, "policy feature");
+        assert!(rel_err(&v, &ref_v) < 1e-5, "value feature");
+        let grads = ((p * probe_p).sum() + (v * probe_v).sum()).backward();
+        assert!(rel_err(&x2.grad(&grads).unwrap(), &ref_dx) < 1e-5, "dx");
+        let dw = trunk.policy.res1.conv1.weight.val().grad(&grads).unwrap();
+        assert!(rel_err(&dw, &ref_dw) < 1e-5, "policy res1.conv1 dw");
+        assert!(rel_err(&trunk.value_feature(x.clone()), &ref_v) < 1e-5);
+        assert!(rel_err(&trunk.policy_feature(x), &ref_p) < 1e-5);
+    }
+}
