@@ -49,3 +49,13 @@ lint:
 # Criterion benchmarks of every crate (hra-core's GAE kernel, env stepping, ...).
 bench *ARGS:
     cargo bench --workspace {{ARGS}}
+
+# A Python with PyTorch for the peers in tools/peers/ (about 1 GB download).
+peer-venv:
+    python3 -m venv peer && peer/bin/pip install torch numpy
+
+# hra bench against PyTorch, alternating, 3 rounds per case (docs/performance.md); e.g.
+# `just bench-vs-torch --cases train:64:256:2 --kernels burn`.
+bench-vs-torch *ARGS:
+    cargo build --release --bin hra
+    python3 tools/peers/compare.py --python peer/bin/python {{ARGS}}

@@ -161,18 +161,22 @@ fn probe(device: Device) -> Result<Device, String> {
 /// (docs/performance.md): `nhwc` (the default) or `burn`.
 pub const CPU_KERNELS_VAR: &str = "HRA_CPU_KERNELS";
 
-/// The CPU kernels a `--kernels` argument or [`CPU_KERNELS_VAR`] names.
+/// The CPU kernels `name` names; `source` is how the user wrote it (`--kernels X`,
+/// `HRA_CPU_KERNELS=X`).
 ///
 /// # Errors
-/// An [`InputError`](crate::InputError) naming `what` and the two spellings.
-pub fn parse_cpu_kernels(what: &str, name: &str) -> anyhow::Result<hra_nets::nhwc_ops::CpuKernels> {
+/// An [`InputError`](crate::InputError) naming `source` and the two spellings.
+pub fn parse_cpu_kernels(
+    source: &str,
+    name: &str,
+) -> anyhow::Result<hra_nets::nhwc_ops::CpuKernels> {
     use hra_nets::nhwc_ops::CpuKernels;
     CpuKernels::ALL
         .into_iter()
         .find(|k| k.name() == name)
         .ok_or_else(|| {
             crate::InputError::new(format!(
-                "{what} {name}: unknown CPU kernels; use nhwc (channels-last, the default) or burn (Burn's Conv2d/MaxPool2d)"
+                "{source}: unknown CPU kernels; use nhwc (channels-last, the default) or burn (Burn's Conv2d/MaxPool2d)"
             ))
         })
 }
@@ -184,7 +188,7 @@ pub fn parse_cpu_kernels(what: &str, name: &str) -> anyhow::Result<hra_nets::nhw
 pub fn apply_cpu_kernels_var() -> anyhow::Result<()> {
     if let Some(value) = std::env::var_os(CPU_KERNELS_VAR) {
         let value = value.to_string_lossy();
-        let kernels = parse_cpu_kernels(&format!("{CPU_KERNELS_VAR}="), &value)?;
+        let kernels = parse_cpu_kernels(&format!("{CPU_KERNELS_VAR}={value}"), &value)?;
         hra_nets::nhwc_ops::set_cpu_kernels(kernels);
     }
     Ok(())

@@ -89,7 +89,63 @@ fn inference_of_each_pixel_network() {
         assert_eq!(r["net"], net);
         assert!(r["samples_per_s"].as_f64().is_some_and(|s| s > 0.0));
         assert!(r["phases_percent"].is_null());
+        assert_eq!(
+            r["kernels"], "nhwc",
+            "flex runs the NHWC kernels by default"
+        );
     }
+}
+
+/// `--kernels` and HRA_CPU_KERNELS choose the CPU implementation, and the report says which ran.
+#[test]
+fn kernels_are_chosen_by_flag_or_environment() {
+    let base = [
+        "train-step",
+        "--net",
+        "impala",
+        "--size",
+        "12",
+        "--batch",
+        "2",
+        "--blocks",
+        "1",
+        "--block-secs",
+        "0",
+        "--json",
+    ];
+    let with_flag: Vec<&str> = base.iter().copied().chain(["--kernels", "burn"]).collect();
+    assert_eq!(report(&with_flag)["kernels"], "burn");
+    let o = Command::new(env!("CARGO_BIN_EXE_hra"))
+        .arg("bench")
+        .args(base)
+        .env("HRA_CPU_KERNELS", "burn")
+        .output()
+        .expect("hra bench runs");
+    assert!(o.status.success(), "{}", support::output_text(&o));
+    let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(r["kernels"], "burn");
+    // The flag overrides the environment.
+    let o = Command::new(env!("CARGO_BIN_EXE_hra"))
+        .arg("bench")
+        .args(base)
+        .args(["--kernels", "nhwc"])
+        .env("HRA_CPU_KERNELS", "burn")
+        .output()
+        .expect("hra bench runs");
+    let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(r["kernels"], "nhwc");
+    // A bad value in the environment stops the command with one line naming the variable.
+    let o = Command::new(env!("CARGO_BIN_EXE_hra"))
+        .arg("bench")
+        .args(base)
+        .env("HRA_CPU_KERNELS", "mkl")
+        .output()
+        .expect("hra runs");
+    assert_eq!(o.status.code(), Some(2), "{}", support::output_text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("HRA_CPU_KERNELS=mkl"), "{err}");
+    assert!(err.contains("nhwc") && err.contains("burn"), "{err}");
 }
 
 #[test]
@@ -99,6 +155,7 @@ fn bad_arguments_name_the_flag() {
         (vec!["train-step", "--batch", "0"], "--batch 0"),
         (vec!["infer", "--backend", "tpu"], "--backend tpu"),
         (vec!["infer", "--heads", "0"], "--heads 0"),
+        (vec!["infer", "--kernels", "mkl"], "--kernels mkl"),
     ] {
         let o = hra(&args);
         assert_eq!(

@@ -95,10 +95,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
     }
     if let Some(name) = &settings.kernels {
-        hra_nets::nhwc_ops::set_cpu_kernels(backend::parse_cpu_kernels("--kernels", name)?);
+        hra_nets::nhwc_ops::set_cpu_kernels(backend::parse_cpu_kernels(
+            &format!("--kernels {name}"),
+            name,
+        )?);
     }
     // What the trunk really runs: Burn's modules on a backend without the NHWC kernels (wgpu).
-    let kernels = if hra_nets::nhwc_ops::enabled_on(&device) { "nhwc" } else { "burn" };
+    let kernels = if hra_nets::nhwc_ops::enabled_on(&device) {
+        "nhwc"
+    } else {
+        "burn"
+    };
     let batch = settings
         .batch
         .unwrap_or(if name == "infer" { 64 } else { 256 });

@@ -54,7 +54,8 @@ def main():
         raw.append({'case': case, 'backend': a.backend, 'kernels': a.kernels, 'hra': ours, 'torch': theirs})
         rows.append(f'| {mode} | {size}×{size} | {batch} | {threads} | {o:.0f} ({min(ours):.0f}–{max(ours):.0f}) '
                     f'| {t:.0f} ({min(theirs):.0f}–{max(theirs):.0f}) | {o / t:.2f}× |')
-    print(f'| step | obs | batch | threads | hra {a.backend} samples/s | PyTorch samples/s | ratio |')
+    side = a.backend + (f', {a.kernels} kernels' if a.kernels else '')
+    print(f'| step | obs | batch | threads | hra {side} samples/s | PyTorch samples/s | ratio |')
     print('|---|---|---|---|---|---|---|')
     print('\n'.join(rows))
     if a.out:

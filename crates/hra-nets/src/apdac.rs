@@ -31,8 +31,8 @@ use burn::tensor::activation::{relu, sigmoid};
 use rand::rngs::StdRng;
 
 use crate::impala::{ConvSequence, conv3x3_nhwc, stage_out};
-use crate::nhwc_ops;
 use crate::layers::{self, Init};
+use crate::nhwc_ops;
 
 /// SE reduction ratio `r` (§2.1): the bottleneck has `C / r` units (rounded down, as PyTorch's
 /// `c // r`).
@@ -195,7 +195,11 @@ impl ApdacBranch {
     /// `x: [B, h, w, Cin] -> [B, hidden]`
     pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<2> {
         let x = self.se_in.forward_nhwc(x);
-        let bias = self.conv.bias.as_ref().expect("the APDAC convs have a bias");
+        let bias = self
+            .conv
+            .bias
+            .as_ref()
+            .expect("the APDAC convs have a bias");
         let x = nhwc_ops::conv3x3_same_max_pool(x, self.conv.weight.val(), bias.val());
         let x = self.se_pool.forward_nhwc(x);
         let x = self.res0.forward_nhwc(x);

@@ -203,7 +203,13 @@ simd_kernel! {
 }
 
 #[inline(always)]
-fn unfold3x3_portable(images: &[f32], height: usize, width: usize, channels: usize, patches: &mut [f32]) {
+fn unfold3x3_portable(
+    images: &[f32],
+    height: usize,
+    width: usize,
+    channels: usize,
+    patches: &mut [f32],
+) {
     match channels {
         3 => unfold3x3_fixed::<3>(images, height, width, patches),
         16 => unfold3x3_fixed::<16>(images, height, width, patches),
@@ -216,7 +222,12 @@ fn unfold3x3_portable(images: &[f32], height: usize, width: usize, channels: usi
 /// [`unfold3x3`] for a channel count known at compile time: each pixel moves as one `[f32; C]`,
 /// and each kernel tap `(ky, kx)` is one branch-free strided copy of a source row.
 #[inline(always)]
-fn unfold3x3_fixed<const C: usize>(images: &[f32], height: usize, width: usize, patches: &mut [f32]) {
+fn unfold3x3_fixed<const C: usize>(
+    images: &[f32],
+    height: usize,
+    width: usize,
+    patches: &mut [f32],
+) {
     let (pixels, _) = images.as_chunks::<C>();
     let (rows, _) = patches.as_chunks_mut::<C>();
     let hw = height * width;
@@ -367,8 +378,12 @@ pub fn conv3x3_forward(x: &[f32], shape: Nhwc, packed: &[f32], bias: &[f32]) -> 
     unsafe { assume_written(y) }
 }
 
-/// [`conv3x3_forward`] followed by the IMPALA max-pool ([`pool_images`]), one chunk of images at a time, so
-/// the full-resolution convolution output never leaves the thread's scratch buffer.
+/// [`conv3x3_forward`] followed by IMPALA's max-pool, one chunk of images at a time, so the
+/// full-resolution convolution output never leaves the thread's scratch buffer. The pool is 3×3,
+/// stride 2, padding 1 that never wins (PyTorch `MaxPool2d(3, 2, 1)`):
+/// `y[b, i, j, o] = max_{ky, kx ∈ 0..3, inside} conv[b, 2i + ky − 1, 2j + kx − 1, o]`; the second
+/// output is the winning window position `ky·3 + kx` per output (the first maximum in row-major
+/// order, NaN winning like PyTorch), which the backward pass routes the gradient to.
 ///
 /// # Shapes
 /// `x: shape`, `packed: [9·C, O]`, `bias: [O]` → (`[B, ⌈H/2⌉, ⌈W/2⌉, O]`, window positions)
@@ -438,13 +453,14 @@ pub enum ConvOutputGrad<'a> {
 }
 
 /// Backward pass of [`conv3x3_forward`] or [`conv3x3_pool_forward`], with `g = ∂L/∂y` (for the
-/// pooled form first routed back through the pool, chunk by chunk, by [`unpool_images`]):
+/// pooled form first routed back through the pool, chunk by chunk:
+/// `g[b, 2i + ky − 1, 2j + kx − 1, o] += ∂L/∂pooled[b, i, j, o]` at each winning `(ky, kx)`):
 /// `∂L/∂packed = Σ_chunks patches(x)ᵀ · g`, `∂L/∂bias[o] = Σ_{b,i,j} g[b, i, j, o]`, and
 /// `∂L/∂x = conv3x3(g, rot180(w) with in/out swapped)`, i.e.
 /// `∂L/∂x[b, i, j, c] = Σ_{ky, kx, o} g[b, i + ky − 1, j + kx − 1, o] · w[o, c, 2 − ky, 2 − kx]`
 /// (zero padding keeps `g` zero outside the image).
 ///
-/// The weight and bias sums run over [`WEIGHT_GRAD_PARTITIONS`] fixed partitions of whole chunks,
+/// The weight and bias sums run over 16 fixed partitions of whole chunks,
 /// each in chunk order, then over the partitions in order: the same bits for any thread count.
 ///
 /// # Shapes

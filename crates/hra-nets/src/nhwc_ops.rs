@@ -181,7 +181,10 @@ impl HostFloats for burn::backend::NdArray {
     fn host(tensor: &FloatTensor<Self>) -> Cow<'_, [f32]> {
         use burn::backend::ndarray::NdArrayTensor;
         let NdArrayTensor::F32(storage) = tensor else {
-            panic!("the NHWC kernels run on f32 tensors, got {:?}", tensor.dtype());
+            panic!(
+                "the NHWC kernels run on f32 tensors, got {:?}",
+                tensor.dtype()
+            );
         };
         // Borrowed in standard layout; a strided view (a permuted input) is copied in order.
         let view = storage.view();

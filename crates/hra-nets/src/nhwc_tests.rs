@@ -259,10 +259,14 @@ fn apdac_trunk_nhwc_equals_burn_path() {
             .require_grad();
         // Burn path: the NCHW modules called directly.
         let shared = trunk.shared(x.clone());
-        let (ref_p, ref_v) = (trunk.policy.forward(shared.clone()), trunk.value.forward(shared));
+        let (ref_p, ref_v) = (
+            trunk.policy.forward(shared.clone()),
+            trunk.value.forward(shared),
+        );
         let probe_p = Tensor::<2>::random(ref_p.dims(), Distribution::Normal(0.0, 1.0), &device);
         let probe_v = Tensor::<2>::random(ref_v.dims(), Distribution::Normal(0.0, 1.0), &device);
-        let loss = (ref_p.clone() * probe_p.clone()).sum() + (ref_v.clone() * probe_v.clone()).sum();
+        let loss =
+            (ref_p.clone() * probe_p.clone()).sum() + (ref_v.clone() * probe_v.clone()).sum();
         let grads = loss.backward();
         let ref_dx = x.grad(&grads).unwrap();
         let ref_dw = trunk.policy.res1.conv1.weight.val().grad(&grads).unwrap();
