@@ -16,6 +16,16 @@ fn hra(args: &[&str]) -> Output {
         .expect("hra bench runs")
 }
 
+/// `hra bench ARGS` with `HRA_CPU_KERNELS` set to `kernels`.
+fn hra_with_kernels_var(args: &[&str], kernels: &str) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hra"))
+        .arg("bench")
+        .args(args)
+        .env("HRA_CPU_KERNELS", kernels)
+        .output()
+        .expect("hra bench runs")
+}
+
 fn report(args: &[&str]) -> Value {
     let o = hra(args);
     assert!(o.status.success(), "{}", support::output_text(&o));
@@ -99,48 +109,23 @@ fn inference_of_each_pixel_network() {
 /// `--kernels` and HRA_CPU_KERNELS choose the CPU implementation, and the report says which ran.
 #[test]
 fn kernels_are_chosen_by_flag_or_environment() {
-    let base = [
-        "train-step",
-        "--net",
-        "impala",
-        "--size",
-        "12",
-        "--batch",
-        "2",
-        "--blocks",
-        "1",
-        "--block-secs",
-        "0",
-        "--json",
-    ];
+    let base: Vec<&str> =
+        "train-step --net impala --size 12 --batch 2 --blocks 1 --block-secs 0 --json"
+            .split(' ')
+            .collect();
     let with_flag: Vec<&str> = base.iter().copied().chain(["--kernels", "burn"]).collect();
     assert_eq!(report(&with_flag)["kernels"], "burn");
-    let o = Command::new(env!("CARGO_BIN_EXE_hra"))
-        .arg("bench")
-        .args(base)
-        .env("HRA_CPU_KERNELS", "burn")
-        .output()
-        .expect("hra bench runs");
+    let o = hra_with_kernels_var(&base, "burn");
     assert!(o.status.success(), "{}", support::output_text(&o));
     let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(r["kernels"], "burn");
     // The flag overrides the environment.
-    let o = Command::new(env!("CARGO_BIN_EXE_hra"))
-        .arg("bench")
-        .args(base)
-        .args(["--kernels", "nhwc"])
-        .env("HRA_CPU_KERNELS", "burn")
-        .output()
-        .expect("hra bench runs");
+    let flag_nhwc: Vec<&str> = base.iter().copied().chain(["--kernels", "nhwc"]).collect();
+    let o = hra_with_kernels_var(&flag_nhwc, "burn");
     let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(r["kernels"], "nhwc");
     // A bad value in the environment stops the command with one line naming the variable.
-    let o = Command::new(env!("CARGO_BIN_EXE_hra"))
-        .arg("bench")
-        .args(base)
-        .env("HRA_CPU_KERNELS", "mkl")
-        .output()
-        .expect("hra runs");
+    let o = hra_with_kernels_var(&base, "mkl");
     assert_eq!(o.status.code(), Some(2), "{}", support::output_text(&o));
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(err.trim().lines().count(), 1, "{err}");

@@ -637,29 +637,17 @@ fn pool_images_fixed<const C: usize>(x: &[f32], shape: Nhwc, y: &mut [f32], arg:
     {
         for i in 0..oh {
             for j in 0..ow {
-                // PyTorch starts from −∞ at the first in-image position of the window.
                 let mut best = [f32::NEG_INFINITY; C];
-                let mut best_k = [(usize::from(i == 0) * 3 + usize::from(j == 0)) as u8; C];
-                for ky in 0..3 {
-                    let sy = (2 * i + ky).wrapping_sub(1);
-                    if sy >= h {
-                        continue;
+                let mut best_k = [first_in_window(i, j); C];
+                for_each_in_window(i, j, h, w, |k, at| {
+                    let src = &x_img[at];
+                    for c in 0..C {
+                        // `|`, not `||`: no branch, so the loop vectorises.
+                        let wins = (src[c] > best[c]) | src[c].is_nan();
+                        best[c] = if wins { src[c] } else { best[c] };
+                        best_k[c] = if wins { k } else { best_k[c] };
                     }
-                    for kx in 0..3 {
-                        let sx = (2 * j + kx).wrapping_sub(1);
-                        if sx >= w {
-                            continue;
-                        }
-                        let k = (ky * 3 + kx) as u8;
-                        let src = &x_img[sy * w + sx];
-                        for c in 0..C {
-                            // `|`, not `||`: no branch, so the loop vectorises.
-                            let wins = (src[c] > best[c]) | src[c].is_nan();
-                            best[c] = if wins { src[c] } else { best[c] };
-                            best_k[c] = if wins { k } else { best_k[c] };
-                        }
-                    }
-                }
+                });
                 y_img[i * ow + j] = best;
                 arg_img[i * ow + j] = best_k;
             }
@@ -682,32 +670,43 @@ fn pool_images_any(x: &[f32], shape: Nhwc, y: &mut [f32], arg: &mut [u8]) {
             for j in 0..ow {
                 let at = (i * ow + j) * c;
                 let (best, best_k) = (&mut y_img[at..at + c], &mut arg_img[at..at + c]);
-                // PyTorch starts from −∞ at the first in-image position of the window.
-                let first_k = (usize::from(i == 0) * 3 + usize::from(j == 0)) as u8;
                 best.fill(f32::NEG_INFINITY);
-                best_k.fill(first_k);
-                for ky in 0..3 {
-                    let sy = (2 * i + ky).wrapping_sub(1);
-                    if sy >= h {
-                        continue;
+                best_k.fill(first_in_window(i, j));
+                for_each_in_window(i, j, h, w, |k, at| {
+                    let src = &x_img[at * c..][..c];
+                    for ((m, mk), &v) in best.iter_mut().zip(best_k.iter_mut()).zip(src) {
+                        let wins = (v > *m) | v.is_nan();
+                        *m = if wins { v } else { *m };
+                        *mk = if wins { k } else { *mk };
                     }
-                    for kx in 0..3 {
-                        let sx = (2 * j + kx).wrapping_sub(1);
-                        if sx >= w {
-                            continue;
-                        }
-                        let k = (ky * 3 + kx) as u8;
-                        let src = &x_img[(sy * w + sx) * c..][..c];
-                        for ((m, mk), &v) in best.iter_mut().zip(best_k.iter_mut()).zip(src) {
-                            let wins = (v > *m) | v.is_nan();
-                            *m = if wins { v } else { *m };
-                            *mk = if wins { k } else { *mk };
-                        }
-                    }
-                }
+                });
             }
         }
     }
+}
+
+/// Calls `f(ky·3 + kx, sy·W + sx)` for each in-image position `(sy, sx) = (2i + ky − 1, 2j + kx − 1)`
+/// of output `(i, j)`'s pool window, in row-major order.
+#[inline(always)]
+fn for_each_in_window(i: usize, j: usize, h: usize, w: usize, mut f: impl FnMut(u8, usize)) {
+    for ky in 0..3 {
+        let sy = (2 * i + ky).wrapping_sub(1);
+        if sy >= h {
+            continue;
+        }
+        for kx in 0..3 {
+            let sx = (2 * j + kx).wrapping_sub(1);
+            if sx < w {
+                f((ky * 3 + kx) as u8, sy * w + sx);
+            }
+        }
+    }
+}
+
+/// The window position PyTorch's max starts from (at −∞): the first in-image one.
+#[inline(always)]
+fn first_in_window(i: usize, j: usize) -> u8 {
+    (usize::from(i == 0) * 3 + usize::from(j == 0)) as u8
 }
 
 simd_kernel! {
