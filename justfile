@@ -46,6 +46,17 @@ lint:
     cargo clippy --workspace --all-targets --features wgpu -- -D warnings
     RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --features wgpu
 
+# A sweep file from sweeps/ (e.g. `just sweep fig7-fourrooms-hra --jobs 2`); docs/experiments.md.
+sweep NAME *ARGS:
+    cargo build --release --bin hra
+    target/release/hra sweep sweeps/{{NAME}}.json {{ARGS}}
+
+# rliable's statistics over the run directories under DIR (e.g. `just report runs/fig7-fourrooms`),
+# written to DIR/report/ (report.json, report.md and the plots); docs/report.md.
+report DIR *ARGS:
+    cargo build --release --bin hra
+    target/release/hra report $(find {{DIR}} -mindepth 1 -maxdepth 1 -type d ! -name report | sort) --out {{DIR}}/report {{ARGS}}
+
 # Criterion benchmarks of every crate (hra-core's GAE kernel, env stepping, ...).
 bench *ARGS:
     cargo bench --workspace {{ARGS}}

@@ -129,7 +129,12 @@ fn reports_run_directories() {
     let o = report(&with_out);
     assert!(o.status.success(), "{}", output_text(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("normalization: none"));
-    for name in ["aggregates.png", "improvement.png", "curves.png"] {
+    for name in [
+        "aggregates.png",
+        "profiles.png",
+        "improvement.png",
+        "curves.png",
+    ] {
         let png = std::fs::read(out.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{name} is not a PNG");
     }
@@ -164,6 +169,34 @@ fn reports_run_directories() {
     } else {
         assert_error(&o, "mean test return on task");
     }
+
+    // --label-with splits labels by a run-config field: the two hra-avg seeds share γ lists with
+    // each other but not with ppo, and seed splits every run into its own label.
+    let mut by_gammas: Vec<&std::ffi::OsStr> = runs.iter().map(|r| r.as_os_str()).collect();
+    by_gammas.extend(
+        ["--json", "--reps", "50", "--label-with", "advantage.gammas"].map(std::ffi::OsStr::new),
+    );
+    let g = json(&report(&by_gammas));
+    let labels: Vec<&str> = g["labels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|l| l.as_str())
+        .collect();
+    assert_eq!(labels.len(), 2, "{labels:?}");
+    assert!(
+        labels.contains(&"ppo/hra-avg advantage.gammas=[0.9,0.99]"),
+        "{labels:?}"
+    );
+    let mut by_seed: Vec<&std::ffi::OsStr> = runs.iter().map(|r| r.as_os_str()).collect();
+    by_seed.extend(["--json", "--reps", "50", "--label-with", "seed"].map(std::ffi::OsStr::new));
+    assert_eq!(
+        json(&report(&by_seed))["labels"].as_array().unwrap().len(),
+        4
+    );
+    let mut bad_field: Vec<&std::ffi::OsStr> = runs.iter().map(|r| r.as_os_str()).collect();
+    bad_field.extend(["--label-with", "advantage.gamma"].map(std::ffi::OsStr::new));
+    assert_error(&report(&bad_field), "--label-with advantage.gamma");
 
     // Errors: unknown baseline, bad specs, a run without eval.csv, a label short of a task.
     let mut unknown: Vec<&std::ffi::OsStr> = runs.iter().map(|r| r.as_os_str()).collect();

@@ -48,7 +48,12 @@ pub struct Args {
     /// With run directories: divide each task's returns by this label's mean return on it.
     #[arg(long, value_name = "LABEL")]
     baseline: Option<String>,
-    /// With run directories: also write DIR/report.json, DIR/report.md and DIR/aggregates.png.
+    /// With run directories: add this run-config field to each label, e.g. `--label-with
+    /// advantage.gammas` for a single-γ sweep (repeatable; labels become `ALGO/MODE FIELD=VALUE`).
+    #[arg(long, value_name = "FIELD")]
+    label_with: Vec<String>,
+    /// With run directories: also write DIR/report.json, DIR/report.md and the plots (aggregates,
+    /// performance profiles, probability of improvement, learning curves).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
     /// Bootstrap resamples (default: the file's reps, else 50000).
@@ -71,6 +76,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 runs: args.runs,
                 normalize: args.normalize,
                 baseline: args.baseline,
+                label_with: args.label_with,
                 out: args.out,
                 reps: check_reps(args.reps)?.unwrap_or(DEFAULT_REPS),
                 seed: args.seed,
@@ -391,11 +397,11 @@ impl From<Aggregates> for AggregatesOut {
 }
 
 #[derive(Serialize)]
-struct ProfileOut {
-    taus: Vec<f64>,
-    fraction: Vec<f64>,
-    ci95_low: Vec<f64>,
-    ci95_high: Vec<f64>,
+pub(super) struct ProfileOut {
+    pub(super) taus: Vec<f64>,
+    pub(super) fraction: Vec<f64>,
+    pub(super) ci95_low: Vec<f64>,
+    pub(super) ci95_high: Vec<f64>,
 }
 
 impl From<Profile> for ProfileOut {
@@ -414,7 +420,7 @@ impl From<Profile> for ProfileOut {
 pub(super) struct Report {
     pub(super) aggregates: Ordered<AggregatesOut>,
     pub(super) probability_of_improvement: Ordered<EstimateOut>,
-    performance_profiles: Ordered<ProfileOut>,
+    pub(super) performance_profiles: Ordered<ProfileOut>,
     pub(super) reps: usize,
     pub(super) seed: u64,
 }

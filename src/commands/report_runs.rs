@@ -26,6 +26,8 @@ pub struct Options {
     pub runs: Vec<PathBuf>,
     pub normalize: Option<String>,
     pub baseline: Option<String>,
+    /// Run-config fields (dotted paths under `run`) appended to every label.
+    pub label_with: Vec<String>,
     pub out: Option<PathBuf>,
     pub reps: usize,
     pub seed: u64,
@@ -65,7 +67,7 @@ pub fn run(opts: Options) -> Result<ExitCode> {
     let scores = opts
         .runs
         .iter()
-        .map(|d| read_run(d))
+        .map(|d| read_run(d, &opts.label_with))
         .collect::<Result<Vec<_>>>()?;
     let grouped = group(&scores)?;
     let normalization = normalize(
@@ -144,7 +146,7 @@ pub fn run(opts: Options) -> Result<ExitCode> {
 }
 
 /// Reads one run directory's label, task, seed and final test return.
-fn read_run(dir: &Path) -> Result<RunScore> {
+fn read_run(dir: &Path, label_with: &[String]) -> Result<RunScore> {
     let d = dir.display();
     let config_path = dir.join("config.json");
     let text = fs::read_to_string(&config_path).map_err(|e| {
@@ -181,12 +183,26 @@ fn read_run(dir: &Path) -> Result<RunScore> {
         InputError::new(format!("{d}/config.json: run.seed is not a whole number"))
     })?;
     let test_return = last_test_return(dir)?;
+    let mut label = format!("{algo}/{mode}");
+    for path in label_with {
+        let parts: Vec<&str> = path.split('.').collect();
+        let value = field(&parts).map_err(|_| {
+            InputError::new(format!(
+                "--label-with {path}: {d}/config.json has no run.{path}; name a field of the run config (e.g. advantage.gammas, seed)"
+            ))
+        })?;
+        let value = match value {
+            Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        label.push_str(&format!(" {path}={value}"));
+    }
     Ok(RunScore {
         dir: d.to_string(),
         seed,
         task,
         test_return,
-        label: format!("{algo}/{mode}"),
+        label,
     })
 }
 
@@ -382,8 +398,9 @@ fn parse_minmax(spec: &str, tasks: &[String]) -> Result<Normalization> {
     })
 }
 
-/// Writes `DIR/report.json`, `DIR/report.md`, `DIR/aggregates.png`, `DIR/improvement.png` (with
-/// two or more labels) and `DIR/curves.png` (the runs' learning curves), each atomically.
+/// Writes `DIR/report.json`, `DIR/report.md`, `DIR/aggregates.png`, `DIR/profiles.png`
+/// (performance profiles), `DIR/improvement.png` (with two or more labels) and `DIR/curves.png`
+/// (the runs' learning curves), each atomically.
 fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     super::train::write_atomic(&dir.join("report.json"), json.as_bytes())?;
@@ -410,6 +427,22 @@ fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
     ];
     write_png(dir, "aggregates", |tmp| {
         crate::plot::aggregate_intervals(&labels, &panels, tmp)
+    })?;
+    // Performance profiles: the fraction of runs above each normalized score τ, per label.
+    let profiles = &out.report.performance_profiles.0;
+    let curves: Vec<crate::plot::ProfileCurve> = profiles
+        .iter()
+        .zip(&labels)
+        .map(|((_, p), label)| crate::plot::ProfileCurve {
+            label,
+            taus: &p.taus,
+            fraction: &p.fraction,
+            low: &p.ci95_low,
+            high: &p.ci95_high,
+        })
+        .collect();
+    write_png(dir, "profiles", |tmp| {
+        crate::plot::performance_profiles(&curves, tmp)
     })?;
     // P(X > Y) of every ordered pair, the same interval plot with one row per pair.
     let poi = &out.report.probability_of_improvement.0;
