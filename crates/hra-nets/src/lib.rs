@@ -11,6 +11,10 @@
 //! Inputs are u8 HWC observations converted once to f32 times a scale, in the trunk's layout
 //! ([`ActorCritic::obs_tensor`], [`obs_to_tensor`]).
 //!
+//! On flex and ndarray the IMPALA and APDAC convolutions and max-pools run channels-last through
+//! this crate's own kernels with hand-written backward passes ([`nhwc_kernels`], [`nhwc_ops`];
+//! docs/performance.md): the same function as Burn's `Conv2d`/`MaxPool2d`, about 4× faster.
+//!
 //! All weights are drawn on the host from a seeded RNG ([`init`]), so a model is a pure function of
 //! `(config, shapes, seed)` and identical on every backend. Burn 0.22: no backend type parameter;
 //! the device (flex / ndarray / wgpu, plain or autodiff) is chosen at run time.
