@@ -2,11 +2,13 @@
 """Train vs held-out test returns of hra run directories, as a Markdown table.
 
 For each run directory (written by `hra train`), reads the last `train` and `test` rows of
-`eval.csv` (return_mean, success_rate) and groups runs by `algo/advantage.mode` (plus any
+`eval.csv` (the `--metric` column, `return_mean` by default, e.g. `crafter_score` for Crafter, and
+success_rate) and groups runs by `algo/advantage.mode` (plus any
 `--label-with` config fields, as `hra report` does). Prints per group: runs, mean ± std over runs
 of the final train return, test return, the train − test gap and test success rate.
 
 Usage: python3 tools/results/train_test_table.py RUN_DIR... [--label-with advantage.gammas]
+           [--metric crafter_score]
 """
 import argparse, csv, json, os, statistics
 
@@ -38,6 +40,7 @@ def main():
     p = argparse.ArgumentParser()
     p.add_argument('runs', nargs='+')
     p.add_argument('--label-with', action='append', default=[])
+    p.add_argument('--metric', default='return_mean', help='an eval.csv column')
     a = p.parse_args()
     groups = {}
     for run in a.runs:
@@ -45,11 +48,11 @@ def main():
             continue
         rows = last_rows(run)
         g = groups.setdefault(label(run, a.label_with), {'train': [], 'test': [], 'gap': [], 'success': []})
-        tr, te = float(rows['train']['return_mean']), float(rows['test']['return_mean'])
+        tr, te = float(rows['train'][a.metric]), float(rows['test'][a.metric])
         g['train'].append(tr); g['test'].append(te); g['gap'].append(tr - te)
         if rows['test'].get('success_rate'):
             g['success'].append(float(rows['test']['success_rate']))
-    print('| label | runs | train return | test return | train − test | test success |')
+    print(f'| label | runs | train {a.metric} | test {a.metric} | train − test | test success |')
     print('|---|---:|---:|---:|---:|---:|')
     for name, g in groups.items():
         print(f"| {name} | {len(g['test'])} | {mean_std(g['train'])} | {mean_std(g['test'])} | "
