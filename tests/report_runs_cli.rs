@@ -167,7 +167,7 @@ fn reports_run_directories() {
             .unwrap();
         assert!(close(p, 1.0), "baseline's own mean {p}");
     } else {
-        assert_error(&o, "mean test return on task");
+        assert_error(&o, "mean test return_mean on task");
     }
 
     // --label-with splits labels by a run-config field: the two hra-avg seeds share γ lists with
@@ -331,5 +331,65 @@ fn two_tasks_three_seeds_grouped_and_normalised_by_hand() {
     // --normalize minmax: A over 0..2, B over 0..1.
     let m = report_json(&runs, &["--normalize", "minmax:A=0..2,B=0..1"]);
     assert!((point(&m, "ppo/ppo", "mean") - (0.3 / 2.0 + 0.6) / 2.0).abs() < 1e-12);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn metric_scores_another_eval_column() {
+    let dir = scratch_dir("report-runs", "metric");
+    // Crafter-style eval.csv: return_mean and crafter_score (percent) differ per run.
+    let mut runs = Vec::new();
+    for (mode, scores) in [("ppo", [(2.0, 1.5), (3.0, 2.5)]), ("hra-avg", [(4.0, 3.5), (5.0, 6.5)])] {
+        for (seed, (ret, score)) in (1u64..).zip(scores) {
+            let run = fake_run(&dir, mode, "Crafter-v1", seed, ret);
+            let eval = format!(
+                "update,global_step,split,episodes,return_mean,return_std,success_rate,length_mean,crafter_score\n\
+                 1,64,test,4,0.5,0,,3,0.1\n2,128,train,4,{ret},0,,3,9.0\n2,128,test,4,{ret},0,,3,{score}\n"
+            );
+            std::fs::write(run.join("eval.csv"), eval).expect("eval.csv");
+            runs.push(run);
+        }
+    }
+    let mean = |r: &serde_json::Value, label: &str| {
+        r["aggregates"][label]["mean"]["point"]
+            .as_f64()
+            .expect("point")
+    };
+    let by_return = report_json(&runs, &[]);
+    assert_eq!(by_return["metric"], "return_mean");
+    assert!((mean(&by_return, "ppo/ppo") - 2.5).abs() < 1e-12);
+    let by_score = report_json(
+        &runs,
+        &["--metric", "crafter_score", "--normalize", "minmax:Crafter-v1=0..100"],
+    );
+    assert_eq!(by_score["metric"], "crafter_score");
+    assert!((mean(&by_score, "ppo/ppo") - 0.02).abs() < 1e-12);
+    assert!((mean(&by_score, "ppo/hra-avg") - 0.05).abs() < 1e-12);
+    assert_eq!(
+        by_score["sources"]["ppo/hra-avg"][1]["test_score"].as_f64(),
+        Some(6.5)
+    );
+    // An unknown column names the ones there are; an empty cell (success_rate on Crafter) and
+    // --metric with --scores are refused.
+    let o = hra()
+        .arg("report")
+        .args(&runs)
+        .args(["--metric", "score"])
+        .output()
+        .expect("run hra report");
+    assert_error(&o, "--metric score: ");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("crafter_score"));
+    let o = hra()
+        .arg("report")
+        .args(&runs)
+        .args(["--metric", "success_rate"])
+        .output()
+        .expect("run hra report");
+    assert_error(&o, "success_rate = \"\" is not a finite number");
+    let o = hra()
+        .args(["report", "--scores", "x.json", "--metric", "crafter_score"])
+        .output()
+        .expect("run hra report");
+    assert_error(&o, "--metric applies to run directories only");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -52,6 +52,10 @@ pub struct Args {
     /// advantage.gammas` for a single-γ sweep (repeatable; labels become `ALGO/MODE FIELD=VALUE`).
     #[arg(long, value_name = "FIELD")]
     label_with: Vec<String>,
+    /// With run directories: the eval.csv column each run scores (its last test row), e.g.
+    /// `crafter_score` for Crafter or `success_rate`.
+    #[arg(long, value_name = "COLUMN", default_value = "return_mean")]
+    metric: String,
     /// With run directories: also write DIR/report.json, DIR/report.md and the plots (aggregates,
     /// performance profiles, probability of improvement, learning curves).
     #[arg(long, value_name = "DIR")]
@@ -77,6 +81,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 normalize: args.normalize,
                 baseline: args.baseline,
                 label_with: args.label_with,
+                metric: args.metric,
                 out: args.out,
                 reps: check_reps(args.reps)?.unwrap_or(DEFAULT_REPS),
                 seed: args.seed,
@@ -98,6 +103,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ("--normalize", args.normalize.is_some()),
         ("--baseline", args.baseline.is_some()),
         ("--out", args.out.is_some()),
+        ("--metric", args.metric != "return_mean"),
     ]
     .iter()
     .find_map(|(f, set)| set.then_some(*f))

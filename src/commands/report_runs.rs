@@ -2,8 +2,8 @@
 //! [--seed S] [--out DIR] [--json]`: the aggregate statistics of `--scores` mode
 //! ([`super::report`]) over run directories of `hra train`.
 //!
-//! Each run scores the `return_mean` of the last `test` row of its `eval.csv` (the final
-//! held-out test return) under the label `"{algo}/{advantage.mode}"` of its `config.json`, on
+//! Each run scores the `--metric` column (`return_mean` by default; `crafter_score` for Crafter)
+//! of the last `test` row of its `eval.csv` (the final held-out evaluation) under the label `"{algo}/{advantage.mode}"` of its `config.json`, on
 //! the task `env.id`. A label's runs on a task are ordered by seed: row `m` of its `[run][task]`
 //! matrix holds the `m`-th seed of every task. Every label needs runs on every task, the same
 //! number on each. docs/report.md ("Reports from run directories") states the rules.
@@ -28,6 +28,8 @@ pub struct Options {
     pub baseline: Option<String>,
     /// Run-config fields (dotted paths under `run`) appended to every label.
     pub label_with: Vec<String>,
+    /// The `eval.csv` column each run scores: `return_mean`, `crafter_score`, `success_rate`, ….
+    pub metric: String,
     pub out: Option<PathBuf>,
     pub reps: usize,
     pub seed: u64,
@@ -40,8 +42,8 @@ struct RunScore {
     dir: String,
     seed: u64,
     task: String,
-    /// The last held-out test `return_mean`, before normalisation.
-    test_return: f64,
+    /// The metric's value in the last held-out test row, before normalisation.
+    test_score: f64,
     #[serde(skip)]
     label: String,
 }
@@ -51,6 +53,8 @@ struct RunScore {
 struct RunsReport<'a> {
     tasks: &'a [String],
     labels: Vec<&'a str>,
+    /// The `eval.csv` column that was scored.
+    metric: &'a str,
     /// Runs per task of every label.
     runs: Ordered<usize>,
     normalization: String,
@@ -67,13 +71,14 @@ pub fn run(opts: Options) -> Result<ExitCode> {
     let scores = opts
         .runs
         .iter()
-        .map(|d| read_run(d, &opts.label_with))
+        .map(|d| read_run(d, &opts.label_with, &opts.metric))
         .collect::<Result<Vec<_>>>()?;
     let grouped = group(&scores)?;
     let normalization = normalize(
         &grouped,
         opts.normalize.as_deref(),
         opts.baseline.as_deref(),
+        &opts.metric,
     )?;
     let algos = grouped
         .labels
@@ -84,7 +89,7 @@ pub fn run(opts: Options) -> Result<ExitCode> {
                 .map(|row| {
                     row.iter()
                         .enumerate()
-                        .map(|(k, r)| normalization.apply(k, r.test_return))
+                        .map(|(k, r)| normalization.apply(k, r.test_score))
                         .collect()
                 })
                 .collect();
@@ -107,6 +112,7 @@ pub fn run(opts: Options) -> Result<ExitCode> {
     let out = RunsReport {
         tasks: &grouped.tasks,
         labels: grouped.labels.iter().map(|(l, _)| l.as_str()).collect(),
+        metric: &opts.metric,
         runs: Ordered(
             grouped
                 .labels
@@ -134,9 +140,10 @@ pub fn run(opts: Options) -> Result<ExitCode> {
         json
     } else {
         format!(
-            "{} runs; tasks: {}; normalization: {}\n{}",
+            "{} runs; tasks: {}; metric: {}; normalization: {}\n{}",
             scores.len(),
             grouped.tasks.join(", "),
+            opts.metric,
             out.normalization,
             report::table(&input, &result)
         )
@@ -145,8 +152,8 @@ pub fn run(opts: Options) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Reads one run directory's label, task, seed and final test return.
-fn read_run(dir: &Path, label_with: &[String]) -> Result<RunScore> {
+/// Reads one run directory's label, task, seed and final test score.
+fn read_run(dir: &Path, label_with: &[String], metric: &str) -> Result<RunScore> {
     let d = dir.display();
     let config_path = dir.join("config.json");
     let text = fs::read_to_string(&config_path).map_err(|e| {
@@ -182,7 +189,7 @@ fn read_run(dir: &Path, label_with: &[String]) -> Result<RunScore> {
     let seed = field(&["seed"])?.as_u64().ok_or_else(|| {
         InputError::new(format!("{d}/config.json: run.seed is not a whole number"))
     })?;
-    let test_return = last_test_return(dir)?;
+    let test_score = last_test_score(dir, metric)?;
     let mut label = format!("{algo}/{mode}");
     for path in label_with {
         let parts: Vec<&str> = path.split('.').collect();
@@ -201,13 +208,13 @@ fn read_run(dir: &Path, label_with: &[String]) -> Result<RunScore> {
         dir: d.to_string(),
         seed,
         task,
-        test_return,
+        test_score,
         label,
     })
 }
 
-/// The `return_mean` of the last `split = test` row of `DIR/eval.csv`.
-fn last_test_return(dir: &Path) -> Result<f64> {
+/// The `metric` column of the last `split = test` row of `DIR/eval.csv`.
+fn last_test_score(dir: &Path, metric: &str) -> Result<f64> {
     let path = dir.join("eval.csv");
     let p = path.display();
     let fix = "train with eval.interval > 0 (the held-out test evaluation) until at least one evaluation has run";
@@ -218,14 +225,22 @@ fn last_test_return(dir: &Path) -> Result<f64> {
         .headers()
         .map_err(|e| InputError::new(format!("{p}: not a CSV file ({e})")))?
         .clone();
-    let column = |name: &str| {
-        header.iter().position(|c| c == name).ok_or_else(|| {
-            InputError::new(format!(
-                "{p}: no {name} column; pass run directories written by hra train"
-            ))
-        })
-    };
-    let (split, ret) = (column("split")?, column("return_mean")?);
+    let position = |name: &str| header.iter().position(|c| c == name);
+    let split = position("split").ok_or_else(|| {
+        InputError::new(format!(
+            "{p}: no split column; pass run directories written by hra train"
+        ))
+    })?;
+    let ret = position(metric).ok_or_else(|| {
+        let numeric: Vec<&str> = header
+            .iter()
+            .filter(|c| !matches!(*c, "update" | "global_step" | "split" | "episodes"))
+            .collect();
+        InputError::new(format!(
+            "--metric {metric}: {p} has no such column; pick one of {}",
+            numeric.join(", ")
+        ))
+    })?;
     let mut last = None;
     for (i, row) in reader.records().enumerate() {
         let row = row.map_err(|e| InputError::new(format!("{p}: row {}: {e}", i + 1)))?;
@@ -239,7 +254,7 @@ fn last_test_return(dir: &Path) -> Result<f64> {
     match cell.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         _ => Err(InputError::new(format!(
-            "{p}: row {row}: return_mean = {cell:?} is not a finite number (no test episode finished); evaluate with more eval.episodes or longer episodes"
+            "{p}: row {row}: {metric} = {cell:?} is not a finite number (no test episode finished, or the column is empty for this environment); evaluate with more eval.episodes, or pick another --metric"
         ))),
     }
 }
@@ -315,7 +330,12 @@ impl Normalization {
     }
 }
 
-fn normalize(g: &Grouped, minmax: Option<&str>, baseline: Option<&str>) -> Result<Normalization> {
+fn normalize(
+    g: &Grouped,
+    minmax: Option<&str>,
+    baseline: Option<&str>,
+    metric: &str,
+) -> Result<Normalization> {
     let k = g.tasks.len();
     match (minmax, baseline) {
         (None, None) => Ok(Normalization {
@@ -334,10 +354,11 @@ fn normalize(g: &Grouped, minmax: Option<&str>, baseline: Option<&str>) -> Resul
             };
             let mut scale = Vec::with_capacity(k);
             for (t, task) in g.tasks.iter().enumerate() {
-                let mean = rows.iter().map(|r| r[t].test_return).sum::<f64>() / rows.len() as f64;
+                let mean = rows.iter().map(|r| r[t].test_score).sum::<f64>() / rows.len() as f64;
                 if mean == 0.0 {
                     return Err(InputError::new(format!(
-                        "--baseline {label}: its mean test return on task {task} is 0, nothing to divide by; pick another baseline or use --normalize minmax:TASK=LOW..HIGH"
+                        "--baseline {label}: its mean test {} on task {task} is 0, nothing to divide by; pick another baseline or use --normalize minmax:TASK=LOW..HIGH",
+                        metric
                     )));
                 }
                 scale.push(mean);
@@ -490,8 +511,9 @@ fn markdown(out: &RunsReport) -> String {
     let _ = writeln!(s, "# Report\n");
     let _ = writeln!(
         s,
-        "Tasks: {}. Normalization: {}. 95 % stratified-bootstrap percentile intervals, {} resamples, seed {}.\n",
+        "Tasks: {}. Score: the final held-out test `{}`. Normalization: {}. 95 % stratified-bootstrap percentile intervals, {} resamples, seed {}.\n",
         out.tasks.join(", "),
+        out.metric,
         out.normalization,
         out.report.reps,
         out.report.seed
