@@ -339,7 +339,10 @@ fn metric_scores_another_eval_column() {
     let dir = scratch_dir("report-runs", "metric");
     // Crafter-style eval.csv: return_mean and crafter_score (percent) differ per run.
     let mut runs = Vec::new();
-    for (mode, scores) in [("ppo", [(2.0, 1.5), (3.0, 2.5)]), ("hra-avg", [(4.0, 3.5), (5.0, 6.5)])] {
+    for (mode, scores) in [
+        ("ppo", [(2.0, 1.5), (3.0, 2.5)]),
+        ("hra-avg", [(4.0, 3.5), (5.0, 6.5)]),
+    ] {
         for (seed, (ret, score)) in (1u64..).zip(scores) {
             let run = fake_run(&dir, mode, "Crafter-v1", seed, ret);
             let eval = format!(
@@ -360,7 +363,12 @@ fn metric_scores_another_eval_column() {
     assert!((mean(&by_return, "ppo/ppo") - 2.5).abs() < 1e-12);
     let by_score = report_json(
         &runs,
-        &["--metric", "crafter_score", "--normalize", "minmax:Crafter-v1=0..100"],
+        &[
+            "--metric",
+            "crafter_score",
+            "--normalize",
+            "minmax:Crafter-v1=0..100",
+        ],
     );
     assert_eq!(by_score["metric"], "crafter_score");
     assert!((mean(&by_score, "ppo/ppo") - 0.02).abs() < 1e-12);
