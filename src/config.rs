@@ -107,6 +107,45 @@ pub struct EnvConfig {
     pub level_start: u64,
     /// Number of training levels `level_start ..` (0 = unbounded), see hra-envs `LevelSampler`.
     pub num_levels: u64,
+    /// Procgen only: `"easy"` or `"hard"`. `hard` turns `procgen-<game>-v0` into the registered
+    /// id `procgen-<game>-hard-v0` when the config is resolved (docs/envs/procgen.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distribution_mode: Option<String>,
+}
+
+impl EnvConfig {
+    /// The registered id this section names: `id`, with `distribution_mode` folded in for
+    /// procgen.
+    ///
+    /// # Errors
+    /// An [`InputError`] when `distribution_mode` is set for another environment, names no mode,
+    /// or contradicts the id.
+    pub fn registered_id(&self) -> Result<String> {
+        use hra_envs::procgen;
+        let Some(mode) = &self.distribution_mode else {
+            return Ok(self.id.clone());
+        };
+        let Some((game, id_mode)) = procgen::parse_env_id(&self.id) else {
+            if let Err(e) = hra_envs::spec(&self.id, self.obs) {
+                return Err(InputError::new(format!("env.id: {e}")));
+            }
+            return Err(InputError::new(format!(
+                "env.distribution_mode: only procgen environments have one, not {}; remove the field",
+                self.id
+            )));
+        };
+        let mode = procgen::DistributionMode::parse_for(game, mode)
+            .map_err(|e| InputError::new(format!("env.distribution_mode: {e}")))?;
+        if id_mode != procgen::DistributionMode::Easy && id_mode != mode {
+            return Err(InputError::new(format!(
+                "env.distribution_mode: \"{}\" contradicts env.id {}; set env.id = \"{}\"",
+                mode.name(),
+                self.id,
+                procgen::env_id(game, procgen::DistributionMode::Easy)
+            )));
+        }
+        Ok(procgen::env_id(game, mode).to_string())
+    }
 }
 
 /// The `log` section.
@@ -299,8 +338,9 @@ impl RunConfig {
     ///
     /// # Errors
     /// An [`InputError`] naming the field by its JSON path and the fix.
-    pub fn resolve(self) -> Result<ResolvedRun> {
+    pub fn resolve(mut self) -> Result<ResolvedRun> {
         crate::backend::check(self.backend).map_err(InputError::new)?;
+        self.env.id = self.env.registered_id()?;
         if self.eval.interval > 0 && self.eval.episodes == 0 {
             return Err(InputError::new(
                 "eval.episodes: must be at least 1 when eval.interval > 0 (e.g. 64), or set eval.interval = 0",
@@ -403,6 +443,7 @@ mod tests {
                 obs: ObsMode::Symbolic,
                 level_start: 0,
                 num_levels: 0,
+                distribution_mode: None,
             },
             net: NetConfig::default(),
             advantage: AdvantageConfig::default(),

@@ -179,3 +179,138 @@ fn bench_prints_the_table() {
         assert!(text.contains("mean reset (level generation):"), "{text}");
     }
 }
+
+fn procgen_traces() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/hra-envs/tests/data/procgen");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .expect("the procgen traces live in crates/hra-envs/tests/data/procgen")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn replay_of_every_procgen_trace_has_zero_mismatches() {
+    let files = procgen_traces();
+    assert_eq!(files.len(), 31, "every shared trace of the 7 games");
+    let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    let mut args = vec!["env", "replay"];
+    args.extend(names.iter().map(String::as_str));
+    let out = hra(&args);
+    let text = stdout(&out);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), files.len(), "one line per file:\n{text}");
+    for (line, file) in lines.iter().zip(&files) {
+        let game = file.file_name().unwrap().to_string_lossy();
+        let game = game.split('-').next().unwrap();
+        assert!(line.contains(&format!("procgen {game}:")), "{line}");
+        assert!(line.ends_with("mismatches 0"), "{line}");
+    }
+}
+
+#[test]
+fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
+    let files = procgen_traces();
+    let maze = files
+        .iter()
+        .find(|p| p.ends_with("maze-easy-L0x1.json"))
+        .unwrap();
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(maze).unwrap()).unwrap();
+    doc["steps"][3]["step_rand_int"] = serde_json::json!(-1);
+    let bad = temp_file("procgen-mismatch.json", &doc.to_string());
+    let out = hra(&["env", "replay", bad.to_str().unwrap()]);
+    let text = stdout(&out);
+    assert_eq!(out.status.code(), Some(1), "{text}");
+    assert!(text.contains("first mismatch"), "{text}");
+    assert!(text.contains("step 3: step_rand_int"), "{text}");
+    std::fs::remove_file(bad).ok();
+
+    // A trace of another game than --game asks for, an unknown game, a MiniGrid trace with
+    // --game, an unported game: one line on stderr, exit 2.
+    let minigrid = fixtures().join("MiniGrid-MultiRoom-N2-S4-v0.seed0.json");
+    let mut unported = doc.clone();
+    unported["game"] = serde_json::json!("ninja");
+    let unported = temp_file("procgen-ninja.json", &unported.to_string());
+    for (args, needle) in [
+        (
+            vec!["--game", "heist", maze.to_str().unwrap()],
+            "trace is of game `maze`, expected `heist`",
+        ),
+        (
+            vec!["--game", "pong", maze.to_str().unwrap()],
+            "--game: unknown procgen game `pong`",
+        ),
+        (
+            vec!["--game", "maze", minigrid.to_str().unwrap()],
+            "a MiniGrid trace, not procgen maze",
+        ),
+        (
+            vec![unported.to_str().unwrap()],
+            "procgen game `ninja` is not ported",
+        ),
+    ] {
+        let mut a = vec!["env", "replay"];
+        a.extend(args);
+        let out = hra(&a);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{needle:?} not in {err}");
+    }
+    std::fs::remove_file(unported).ok();
+}
+
+#[test]
+fn show_and_bench_procgen() {
+    let out = hra(&["env", "show", "procgen-maze-v0", "--seed", "3"]);
+    let text = stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.starts_with("procgen-maze-v0  seed 3\n"), "{text}");
+    assert!(
+        text.contains('#') && text.contains('C'),
+        "walls and cheese:\n{text}"
+    );
+    assert_eq!(
+        stdout(&hra(&["env", "show", "procgen-maze-v0", "--seed", "3"])),
+        text,
+        "the same level for the same seed"
+    );
+    assert_ne!(
+        stdout(&hra(&["env", "show", "procgen-maze-v0", "--seed", "4"])),
+        text
+    );
+
+    // RGB by default for procgen; the ratio against the real package is printed.
+    let out = hra(&[
+        "env",
+        "bench",
+        "procgen-heist-v0",
+        "--steps",
+        "50000",
+        "--envs",
+        "4",
+        "--threads",
+        "1",
+        "--resets",
+        "10",
+    ]);
+    let text = stdout(&out);
+    assert_eq!(out.status.code(), Some(0), "{text}");
+    assert!(text.contains("obs=rgb [64, 64, 3]"), "{text}");
+    assert!(
+        text.contains("vs procgen 0.10.7 heist x64 (26952 steps/CPU-s, RGB)"),
+        "{text}"
+    );
+    let out = hra(&["env", "bench", "procgen-heist-v0", "--obs", "symbolic"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("has no symbolic observation"));
+}

@@ -315,3 +315,39 @@ fn crafter_trains_and_reports_its_score() {
     assert!((0.0..=100.0).contains(&score));
     assert!(r["success_rate"].is_null());
 }
+
+#[test]
+fn procgen_trains_and_reports_its_normalized_return() {
+    let run = scratch("procgen").join("run");
+    train(
+        "configs/tiny/procgen-maze.json",
+        &run,
+        &["env.distribution_mode=hard"],
+    );
+    let record: Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("config.json")).expect("config"))
+            .expect("JSON");
+    // The mode folds into the registered id when the config is resolved.
+    assert_eq!(record["run"]["env"]["id"], "procgen-maze-hard-v0");
+    assert_eq!(record["resolved"]["env"]["id"], "procgen-maze-hard-v0");
+    assert_eq!(record["resolved"]["env"]["num_actions"], 15);
+    let evals = std::fs::read_to_string(run.join("eval.csv")).expect("eval");
+    let header: Vec<&str> = evals.lines().next().expect("header").split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|c| *c == name)
+            .unwrap_or_else(|| panic!("no {name} in {header:?}"))
+    };
+    let (ret, norm) = (col("return_mean"), col("normalized_return"));
+    for row in evals.lines().skip(1) {
+        let cells: Vec<&str> = row.split(',').collect();
+        let r: f64 = cells[ret].parse().expect("return");
+        let n: f64 = cells[norm].parse().expect("normalized");
+        // Maze, hard mode: R_min 4, R_max 10.
+        assert!((n - (r - 4.0) / 6.0).abs() < 1e-9, "{row}");
+    }
+    let r = eval_json(&[run.to_str().expect("utf-8"), "--json", "--episodes", "2"]);
+    let n = num(&r, "normalized_return");
+    assert!((n - (num(&r, "return_mean") - 4.0) / 6.0).abs() < 1e-9);
+}

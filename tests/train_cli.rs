@@ -347,6 +347,32 @@ fn bad_configs_fail_before_training_naming_the_field() {
             "nothing trained for {sets:?}"
         );
     }
+    // Procgen's distribution mode: a bad mode, an unsupported one, a contradiction, and the
+    // field on a MiniGrid config (set through the procgen smoke config, which has the field).
+    let procgen = root().join("configs/tiny/procgen-maze.json");
+    for (sets, needle) in [
+        (
+            vec!["env.distribution_mode=medium"],
+            "env.distribution_mode: unknown distribution_mode `medium`: use easy or hard",
+        ),
+        (
+            vec!["env.distribution_mode=memory"],
+            "env.distribution_mode: distribution_mode `memory` is not supported for maze",
+        ),
+        (
+            vec!["env.id=procgen-maze-hard-v0", "env.distribution_mode=easy"],
+            "contradicts env.id procgen-maze-hard-v0",
+        ),
+        (
+            vec!["env.id=MiniGrid-MultiRoom-N2-S4-v0", "env.obs=symbolic"],
+            "env.distribution_mode: only procgen environments have one",
+        ),
+        (vec!["env.obs=symbolic"], "has no symbolic observation"),
+        (vec!["env.id=procgen-ninja-v0"], "env.id"),
+    ] {
+        let o = train(&procgen, &out, &sets);
+        expect_input_error(&o, needle);
+    }
     // An unknown field in the file itself.
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&config).expect("config")).expect("json");

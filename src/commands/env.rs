@@ -8,6 +8,7 @@ use std::process::ExitCode;
 
 use anyhow::Context;
 use hra_envs::minigrid::trace;
+use hra_envs::procgen;
 use hra_envs::{LevelSampler, ObsMode, VecEnvConfig, bench};
 
 use crate::InputError;
@@ -22,7 +23,8 @@ pub struct Args {
 /// The `hra env` tools.
 #[derive(clap::Subcommand, Debug)]
 pub enum EnvCommand {
-    /// Replay minigrid oracle traces (schema minigrid-trace/1) and report mismatches.
+    /// Replay oracle traces (MiniGrid's minigrid-trace/1 or procgen 0.10.7's) and report
+    /// mismatches.
     Replay(ReplayArgs),
     /// Measure steps/s (random actions, resets included) single-threaded and via VecEnv.
     Bench(BenchArgs),
@@ -42,36 +44,73 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
     }
 }
 
-/// `hra env replay TRACE.json…`
+/// `hra env replay TRACE.json… [--game GAME]`
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
-    /// Trace files (e.g. crates/hra-envs/tests/data/minigrid/MiniGrid-*.json).
+    /// Trace files: MiniGrid's (crates/hra-envs/tests/data/minigrid/MiniGrid-*.json) or
+    /// procgen's (crates/hra-envs/tests/data/procgen/*.json), told apart by procgen's `game` field.
     #[arg(required = true)]
     traces: Vec<PathBuf>,
+    /// Every trace must be a procgen trace of this game (maze, heist, bigfish, miner, chaser,
+    /// coinrun or leaper).
+    #[arg(long, value_name = "GAME")]
+    game: Option<String>,
 }
 
 fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    let expected_game = args
+        .game
+        .as_deref()
+        .map(procgen::GameId::parse)
+        .transpose()
+        .map_err(|e| InputError::new(format!("--game: {e}")))?;
     let mut first_failure = None;
     for path in &args.traces {
+        let p = path.display();
         let text = std::fs::read_to_string(path).map_err(|e| {
             InputError::new(format!(
-                "cannot read trace {}: {e}; pass an existing minigrid-trace/1 JSON file",
-                path.display()
+                "cannot read trace {p}: {e}; pass an existing trace JSON file"
             ))
         })?;
-        let parsed = trace::parse(&text)
-            .map_err(|e| InputError::new(format!("malformed trace {}: {e}", path.display())))?;
-        let report = trace::replay(&parsed)
-            .map_err(|e| InputError::new(format!("trace {}: {e}", path.display())))?;
-        println!(
-            "{}: {}: episodes {}, steps {}, mismatches {}",
-            path.display(),
-            report.env_id,
-            report.episodes,
-            report.steps,
-            report.mismatches
-        );
-        if let (None, Some(m)) = (&first_failure, report.first) {
+        let is_procgen = serde_json::from_str::<serde_json::Value>(&text)
+            .map(|v| v.get("game").is_some())
+            .unwrap_or(false);
+        let (summary, first) = if is_procgen {
+            let report = match expected_game {
+                Some(game) => procgen::replay_trace_as(game, &text),
+                None => procgen::replay_trace(&text),
+            }
+            .map_err(|e| InputError::new(format!("trace {p}: {e}")))?;
+            let first = report.first_mismatch().map(|m| m.to_string());
+            (
+                format!(
+                    "{p}: procgen {}: steps {}, episode ends {}, mismatches {}",
+                    report.game, report.steps, report.episodes_ended, report.mismatch_count
+                ),
+                first,
+            )
+        } else {
+            if let Some(game) = expected_game {
+                return Err(InputError::new(format!(
+                    "trace {p}: a MiniGrid trace, not procgen {}; pass a procgen {} trace or drop --game",
+                    game.name(),
+                    game.name()
+                )));
+            }
+            let parsed = trace::parse(&text)
+                .map_err(|e| InputError::new(format!("malformed trace {p}: {e}")))?;
+            let report =
+                trace::replay(&parsed).map_err(|e| InputError::new(format!("trace {p}: {e}")))?;
+            (
+                format!(
+                    "{p}: {}: episodes {}, steps {}, mismatches {}",
+                    report.env_id, report.episodes, report.steps, report.mismatches
+                ),
+                report.first.map(|m| m.to_string()),
+            )
+        };
+        println!("{summary}");
+        if let (None, Some(m)) = (&first_failure, first) {
             first_failure = Some((path.clone(), m));
         }
     }
@@ -92,9 +131,9 @@ pub struct BenchArgs {
     /// Env steps per measurement.
     #[arg(long, default_value_t = 1_000_000)]
     steps: u64,
-    /// Observation mode.
-    #[arg(long, default_value = "symbolic", value_parser = ["symbolic", "rgb"])]
-    obs: String,
+    /// Observation mode (default: symbolic where the env has it, else rgb, as for procgen).
+    #[arg(long, value_parser = ["symbolic", "rgb"])]
+    obs: Option<String>,
     /// Envs in the VecEnv rows.
     #[arg(long, default_value_t = 64)]
     envs: usize,
@@ -141,8 +180,37 @@ fn python_anchor(env_id: &str, obs: ObsMode) -> Option<f64> {
     }
 }
 
+/// The observation mode of an env when none is asked for: symbolic where it has one, else rgb.
+fn default_obs(env_id: &str) -> ObsMode {
+    if hra_envs::spec(env_id, ObsMode::Symbolic).is_ok() {
+        ObsMode::Symbolic
+    } else {
+        ObsMode::Rgb
+    }
+}
+
+/// procgen 0.10.7's steps per CPU-second with 64 envs and RGB observations on this machine type
+/// (`ProcgenGym3Env(num=64)`, easy; docs/envs/procgen.md).
+fn procgen_anchor(env_id: &str) -> Option<(&'static str, f64)> {
+    let (game, _) = hra_envs::procgen::parse_env_id(env_id)?;
+    let per_cpu_s = match game.name() {
+        "maze" => 19_581.0,
+        "heist" => 26_952.0,
+        "bigfish" => 34_374.0,
+        "miner" => 19_342.0,
+        "chaser" => 26_917.0,
+        "coinrun" => 15_994.0,
+        "leaper" => 25_144.0,
+        _ => return None,
+    };
+    Some((game.name(), per_cpu_s))
+}
+
 fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
-    let obs = ObsMode::parse(&args.obs).map_err(|e| InputError::new(format!("--obs: {e}")))?;
+    let obs = match &args.obs {
+        Some(name) => ObsMode::parse(name).map_err(|e| InputError::new(format!("--obs: {e}")))?,
+        None => default_obs(&args.env_id),
+    };
     if args.steps == 0 || args.envs == 0 || args.resets == 0 {
         return Err(InputError::new(
             "--steps, --envs and --resets must be at least 1",
@@ -188,6 +256,7 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
     row("single env", &run, cpu);
     let single_per_cpu = cpu.filter(|&c| c > 0.0).map(|c| run.steps as f64 / c);
 
+    let mut vec_per_cpu = Vec::new();
     for &threads in &args.threads {
         let config = VecEnvConfig {
             threads,
@@ -201,6 +270,9 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
             &run,
             cpu,
         );
+        if let Some(c) = cpu.filter(|&c| c > 0.0) {
+            vec_per_cpu.push((threads, run.steps as f64 / c));
+        }
     }
 
     let mean = bench::reset_time(env.as_mut(), args.resets, args.seed).context("reset bench")?;
@@ -219,6 +291,16 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
              {ours:.0} {unit} = {:.0}x",
             ours / py
         );
+    }
+    if let Some((game, real)) = procgen_anchor(&args.env_id) {
+        for (threads, ours) in vec_per_cpu {
+            println!(
+                "VecEnv x{} threads={threads} vs procgen 0.10.7 {game} x64 ({real:.0} steps/CPU-s, RGB): \
+                 {ours:.0} steps/CPU-s = {:.1}x",
+                args.envs,
+                ours / real
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -258,13 +340,13 @@ fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {
         println!("{}", hra_envs::minigrid::ASCII_LEGEND);
         return Ok(ExitCode::SUCCESS);
     }
-    let mut env = hra_envs::make(&args.env_id, ObsMode::Symbolic)
+    let mut env = hra_envs::make(&args.env_id, default_obs(&args.env_id))
         .map_err(|e| InputError::new(e.to_string()))?;
     env.try_reset(args.seed)
         .with_context(|| format!("generating {} seed {}", args.env_id, args.seed))?;
     let text = env.render_text().ok_or_else(|| {
         InputError::new(format!(
-            "{} has no text rendering; `hra env show` supports the MiniGrid ids",
+            "{} has no text rendering; `hra env show` supports the MiniGrid, Crafter and procgen ids",
             args.env_id
         ))
     })?;

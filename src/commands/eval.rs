@@ -167,6 +167,10 @@ struct EpisodeSummary {
     return_iqm: f64,
     /// 95 % percentile-bootstrap interval of the mean return.
     return_ci95: [f64; 2],
+    /// `return_mean` normalised by the benchmark's constants (procgen: `(R − R_min) / (R_max −
+    /// R_min)`), for environments that have them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    normalized_return: Option<f64>,
     /// Episodes that reached their goal (`None` for environments with achievements instead).
     success_rate: Option<f64>,
     episode_length: LengthSummary,
@@ -196,6 +200,9 @@ impl EvalReport {
             "return   mean {:.4} ± {:.4} (std)   IQM {:.4}   95% CI of the mean [{:.4}, {:.4}]\n",
             m.return_mean, m.return_std, m.return_iqm, m.return_ci95[0], m.return_ci95[1]
         );
+        if let Some(n) = m.normalized_return {
+            s += &format!("normalized return {n:.4}\n");
+        }
         if let Some(rate) = m.success_rate {
             s += &format!("success  {:.1} %\n", 100.0 * rate);
         }
@@ -297,6 +304,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             &played,
             resolved.trainer.env().max_episode_steps,
             achievements,
+            hra_envs::score_range(&cfg.env.id),
             args.seed,
         ),
     };
@@ -324,6 +332,7 @@ fn summarize(
     played: &[EpisodeStats],
     max_episode_steps: u32,
     achievements: Option<AchievementRates>,
+    score_range: Option<hra_envs::procgen::ScoreRange>,
     seed: u64,
 ) -> EpisodeSummary {
     let returns: Vec<f64> = played.iter().map(|e| e.episode_return).collect();
@@ -331,9 +340,11 @@ fn summarize(
     lengths.sort_by(f64::total_cmp);
     let histogram = Histogram::new(&lengths, LENGTH_BINS, 0.0, f64::from(max_episode_steps));
     let k = played.len().max(1) as f64;
+    let return_mean = sample_stats::mean(&returns);
     EpisodeSummary {
         episodes: played.len(),
-        return_mean: sample_stats::mean(&returns),
+        return_mean,
+        normalized_return: score_range.map(|r| r.normalize(return_mean)),
         return_std: sample_stats::std_dev(&returns),
         return_iqm: sample_stats::interquartile_mean(&returns),
         return_ci95: sample_stats::bootstrap_mean_ci95(&returns, BOOTSTRAP_REPS, seed),
@@ -467,7 +478,7 @@ mod tests {
         let played: Vec<EpisodeStats> = (0..8)
             .map(|i| episode(f64::from(i) / 10.0, 10 * (i + 1), 0))
             .collect();
-        let r = summarize(&played, 100, None, 3);
+        let r = summarize(&played, 100, None, None, 3);
         assert_eq!(r.episodes, 8);
         assert!((r.return_mean - 0.35).abs() < 1e-12);
         // IQM of 0, .1, ..., .7: mean of .2 .. .5.
@@ -482,6 +493,20 @@ mod tests {
         assert_eq!(l.histogram.counts.iter().sum::<u64>(), 8);
         assert_eq!(l.histogram.counts[2], 1, "length 10 in [10, 15)");
         assert!(r.success_rates_percent.is_none() && r.crafter_score_percent.is_none());
+        assert_eq!(r.normalized_return, None);
+    }
+
+    #[test]
+    fn procgen_returns_are_normalised_by_the_games_range() {
+        // procgen maze (easy) scores 5..10: returns 10, 0, 10, 10 → mean 7.5 → 0.5.
+        let played: Vec<EpisodeStats> = [10.0, 0.0, 10.0, 10.0]
+            .iter()
+            .map(|&r| episode(r, 20, 0))
+            .collect();
+        let range = hra_envs::score_range("procgen-maze-v0");
+        assert!(range.is_some());
+        let r = summarize(&played, 500, None, range, 0);
+        assert!((r.normalized_return.expect("normalised") - 0.5).abs() < 1e-12);
     }
 
     #[test]
@@ -489,7 +514,7 @@ mod tests {
         let names: &'static [&'static str] = &["collect_wood", "place_table"];
         let played = [episode(1.0, 5, 0b01), episode(2.0, 5, 0b11)];
         let rates = AchievementRates::of(names, &played);
-        let r = summarize(&played, 10_000, Some(rates), 0);
+        let r = summarize(&played, 10_000, Some(rates), None, 0);
         assert_eq!(r.success_rate, None);
         let rates = r.success_rates_percent.expect("rates");
         assert_eq!(rates["collect_wood"], 100.0);

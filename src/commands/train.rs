@@ -124,8 +124,25 @@ struct EvalRow {
     /// which report `crafter_score` and `success_<achievement>` instead.
     success_rate: Option<f64>,
     length_mean: f64,
+    /// `return_mean` normalised by the benchmark's constants (procgen's `(R − R_min) / (R_max −
+    /// R_min)`): a `normalized_return` column for such environments only.
+    #[serde(serialize_with = "normalized_return_column")]
+    normalized_return: Option<f64>,
     #[serde(serialize_with = "AchievementRates::serialize_columns")]
     achievements: Option<AchievementRates>,
+}
+
+/// The `normalized_return` column, present only for environments with a score range.
+fn normalized_return_column<S: serde::Serializer>(
+    value: &Option<f64>,
+    serializer: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut map = serializer.serialize_map(Some(usize::from(value.is_some())))?;
+    if let Some(v) = value {
+        map.serialize_entry("normalized_return", v)?;
+    }
+    map.end()
 }
 
 impl EvalRow {
@@ -134,21 +151,24 @@ impl EvalRow {
         split: Split,
         episodes: &[hra_envs::EpisodeStats],
         achievement_names: Option<&'static [&'static str]>,
+        score_range: Option<hra_envs::procgen::ScoreRange>,
     ) -> Self {
         let returns: Vec<f64> = episodes.iter().map(|e| e.episode_return).collect();
         let lengths: Vec<f64> = episodes.iter().map(|e| f64::from(e.length)).collect();
         let k = episodes.len().max(1) as f64;
+        let return_mean = sample_stats::mean(&returns);
         Self {
             update: m.update,
             global_step: m.global_step,
             split,
             episodes: episodes.len(),
-            return_mean: sample_stats::mean(&returns),
+            return_mean,
             return_std: sample_stats::std_dev(&returns),
             success_rate: achievement_names
                 .is_none()
                 .then(|| episodes.iter().filter(|e| e.success()).count() as f64 / k),
             length_mean: sample_stats::mean(&lengths),
+            normalized_return: score_range.map(|r| r.normalize(return_mean)),
             achievements: achievement_names.map(|names| AchievementRates::of(names, episodes)),
         }
     }
@@ -345,6 +365,7 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
     };
     let train_levels = vec_env.levels;
     let achievement_names = hra_envs::achievement_names(&cfg.env.id);
+    let score_range = hra_envs::score_range(&cfg.env.id);
 
     let tty = std::io::stdout().is_terminal();
     let bar = if tty {
@@ -413,7 +434,7 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
                 };
                 let episodes =
                     hra_ppo::evaluate(&policy, trainer.device(), &spec).context("evaluating")?;
-                let row = EvalRow::new(&m, split, &episodes, achievement_names);
+                let row = EvalRow::new(&m, split, &episodes, achievement_names, score_range);
                 let cells = eval_csv.write(&row)?;
                 if let Some(tb) = &mut tensorboard {
                     let prefix = match split {

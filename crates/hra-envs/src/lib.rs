@@ -11,6 +11,7 @@ pub mod bench;
 pub mod crafter;
 pub mod levels;
 pub mod minigrid;
+pub mod procgen;
 pub mod profile;
 pub mod vec_env;
 
@@ -27,11 +28,27 @@ use thiserror::Error;
 pub enum ObsMode {
     /// Compact symbolic observation (MiniGrid: the 7×7×3 `image` encoding).
     Symbolic,
-    /// RGB pixels (MiniGrid: the 56×56×3 agent view at tile 8; Crafter: 64×64×3).
+    /// RGB pixels (MiniGrid: the 56×56×3 agent view at tile 8; Crafter and procgen: 64×64×3).
     Rgb,
 }
 
 impl ObsMode {
+    /// `"symbolic"` or `"rgb"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Symbolic => "symbolic",
+            Self::Rgb => "rgb",
+        }
+    }
+
+    /// The other mode.
+    pub fn other(self) -> Self {
+        match self {
+            Self::Symbolic => Self::Rgb,
+            Self::Rgb => Self::Symbolic,
+        }
+    }
+
     /// Parses `"symbolic"` or `"rgb"`.
     pub fn parse(name: &str) -> Result<Self, EnvError> {
         match name {
@@ -40,6 +57,13 @@ impl ObsMode {
             other => Err(EnvError::UnknownObsMode(other.to_string())),
         }
     }
+}
+
+/// The normalised score of an environment's returns, if its benchmark defines one: procgen's
+/// `(R − R_min) / (R_max − R_min)` with the Procgen paper's constants ([`procgen::score_range`]).
+/// `None` for MiniGrid and Crafter, whose returns are reported as they are.
+pub fn score_range(id: &str) -> Option<procgen::ScoreRange> {
+    procgen::parse_env_id(id).map(|(game, mode)| procgen::score_range(game, mode))
 }
 
 /// Static facts about an environment instance.
@@ -238,7 +262,11 @@ pub enum EnvError {
     #[error("unknown observation mode `{0}`; use \"symbolic\" or \"rgb\"")]
     UnknownObsMode(String),
     /// The environment does not offer this observation mode.
-    #[error("environment `{id}` has no {mode:?} observation")]
+    #[error(
+        "environment `{id}` has no {} observation: use \"{}\" (`env.obs` in configs, `--obs` on the command line)",
+        .mode.name(),
+        .mode.other().name()
+    )]
     UnsupportedObsMode {
         /// Environment id.
         id: String,
@@ -266,6 +294,7 @@ pub fn registered_ids() -> Vec<&'static str> {
     let mut ids = Vec::new();
     ids.extend_from_slice(minigrid::IDS);
     ids.extend_from_slice(&crafter::IDS);
+    ids.extend_from_slice(procgen::env_ids());
     ids
 }
 
@@ -290,9 +319,13 @@ pub fn achievement_names(id: &str) -> Option<&'static [&'static str]> {
 /// ```
 ///
 /// # Errors
-/// [`EnvError::UnknownEnv`] listing the registered ids.
+/// [`EnvError::UnknownEnv`] listing the registered ids; [`EnvError::UnsupportedObsMode`] for a
+/// mode the environment does not have (procgen: symbolic).
 pub fn spec(id: &str, obs: ObsMode) -> Result<EnvSpec, EnvError> {
     // Each env family adds its line here, as in [`make`].
+    if let Some(spec) = procgen::env_spec(id, obs) {
+        return spec;
+    }
     minigrid::spec(id, obs)
         .or_else(|| crafter::spec(id, obs))
         .ok_or_else(|| EnvError::UnknownEnv {
@@ -322,6 +355,9 @@ pub fn make(id: &str, obs: ObsMode) -> Result<Box<dyn Env>, EnvError> {
     }
     if crafter::IDS.contains(&id) {
         return Ok(Box::new(crafter::Crafter::from_id(id, obs)?));
+    }
+    if procgen::parse_env_id(id).is_some() {
+        return Ok(Box::new(procgen::ProcgenEnv::from_id(id, obs)?));
     }
     Err(EnvError::UnknownEnv {
         id: id.to_string(),

@@ -236,6 +236,14 @@ fn auto_parallelism_goes_parallel_only_when_it_pays() {
 fn spec_without_an_env_is_the_spec_of_the_env() {
     for id in hra_envs::registered_ids() {
         for mode in [ObsMode::Symbolic, ObsMode::Rgb] {
+            if mode == ObsMode::Symbolic && id.starts_with("procgen-") {
+                // procgen has RGB only: both refuse alike
+                let err = hra_envs::make(id, mode)
+                    .err()
+                    .expect("procgen refuses symbolic");
+                assert_eq!(hra_envs::spec(id, mode).expect_err("refused"), err, "{id}");
+                continue;
+            }
             let built = hra_envs::make(id, mode).expect("registered");
             assert_eq!(
                 &hra_envs::spec(id, mode).expect("registered"),

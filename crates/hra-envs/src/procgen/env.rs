@@ -1,0 +1,280 @@
+//! [`ProcgenEnv`]: a ported procgen game as an hra [`Env`] with 64 × 64 RGB observations.
+
+use std::sync::OnceLock;
+
+use super::engine::StepData;
+use super::render::{self, ObsRenderer, RENDER_SIZE};
+use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenGame, ProcgenOptions};
+use crate::{Env, EnvError, EnvSpec, ObsMode, RgbImage, SplitMix64, Step};
+
+/// Seeds below this are procgen level seeds as they are (`i32::MAX`; procgen draws `0..2^31-1`).
+const DIRECT_SEEDS: u64 = i32::MAX as u64;
+/// Hashed seeds land in `HASHED_BASE .. 2^31 - 1`.
+const HASHED_BASE: u64 = 1 << 30;
+
+/// The procgen level seed hra's reset seed `seed` plays: `seed` itself below `2^31 − 1`,
+/// otherwise a hash of it in `2^30 .. 2^31 − 1`.
+///
+/// ```
+/// use hra_envs::procgen::level_seed_of;
+/// assert_eq!(level_seed_of(0), 0);
+/// assert_eq!(level_seed_of(199), 199);
+/// assert!(level_seed_of(1 << 63) >= 1 << 30);
+/// ```
+pub fn level_seed_of(seed: u64) -> i32 {
+    if seed < DIRECT_SEEDS {
+        seed as i32
+    } else {
+        let h = SplitMix64::new(seed).next_u64();
+        (HASHED_BASE + h % (DIRECT_SEEDS - HASHED_BASE)) as i32
+    }
+}
+
+/// The registered id of `game` in `mode` (`procgen-maze-v0`, `procgen-maze-hard-v0`, …).
+pub fn env_id(game: GameId, mode: DistributionMode) -> &'static str {
+    let i = GameId::ALL
+        .iter()
+        .position(|&g| g == game)
+        .expect("every GameId is in GameId::ALL");
+    env_ids()[2 * i + usize::from(mode == DistributionMode::Hard)]
+}
+
+/// All registered procgen ids: for each game of [`GameId::ALL`], easy then hard.
+pub fn env_ids() -> &'static [&'static str] {
+    static IDS: OnceLock<Vec<&'static str>> = OnceLock::new();
+    IDS.get_or_init(|| {
+        GameId::ALL
+            .iter()
+            .flat_map(|g| {
+                [
+                    format!("procgen-{}-v0", g.name()),
+                    format!("procgen-{}-hard-v0", g.name()),
+                ]
+            })
+            .map(|s| &*Box::leak(s.into_boxed_str()))
+            .collect()
+    })
+}
+
+/// The game and distribution mode of a registered procgen id.
+pub fn parse_env_id(id: &str) -> Option<(GameId, DistributionMode)> {
+    let i = env_ids().iter().position(|&known| known == id)?;
+    let mode = if i % 2 == 0 {
+        DistributionMode::Easy
+    } else {
+        DistributionMode::Hard
+    };
+    Some((GameId::ALL[i / 2], mode))
+}
+
+fn symbolic_error(id: &str) -> EnvError {
+    EnvError::UnsupportedObsMode {
+        id: id.to_string(),
+        mode: ObsMode::Symbolic,
+    }
+}
+
+fn new_game(game: GameId, mode: DistributionMode) -> ProcgenGame {
+    ProcgenGame::new(ProcgenOptions {
+        distribution_mode: mode,
+        ..ProcgenOptions::new(game)
+    })
+    .expect("the default level range is valid")
+}
+
+fn spec_of(id: &'static str, game: &ProcgenGame) -> EnvSpec {
+    EnvSpec {
+        id: id.to_string(),
+        num_actions: NUM_ACTIONS,
+        obs_shape: [render::OBS_SIZE, render::OBS_SIZE, 3],
+        max_episode_steps: game.timeout().max(0) as u32,
+    }
+}
+
+/// The spec of the registered procgen id `id` observing in `obs` (`None`: not a procgen id;
+/// `Some(Err)`: a procgen id asked for a symbolic observation).
+pub fn env_spec(id: &str, obs: ObsMode) -> Option<Result<EnvSpec, EnvError>> {
+    let (game, mode) = parse_env_id(id)?;
+    if obs == ObsMode::Symbolic {
+        return Some(Err(symbolic_error(id)));
+    }
+    Some(Ok(spec_of(env_id(game, mode), &new_game(game, mode))))
+}
+
+/// A procgen game as an hra [`Env`].
+///
+/// ## Ids
+/// Every game of [`GameId::ALL`] is registered twice: `procgen-<game>-v0` in procgen's `easy`
+/// distribution mode and `procgen-<game>-hard-v0` in `hard` (e.g. `procgen-maze-v0`,
+/// `procgen-maze-hard-v0`, `procgen-heist-v0`, `procgen-bigfish-hard-v0`); see [`env_ids`].
+/// The other procgen options are fixed to the gym3 defaults (see the [procgen module docs](super)).
+///
+/// ## Levels
+/// `reset(seed)` plays procgen level [`level_seed_of`]`(seed)`: seeds below `2^31 − 1` are
+/// procgen's level seeds themselves, so hra's `num_levels = 200, level_start = 0` trains on
+/// exactly procgen's `num_levels=200, start_level=0` levels; larger seeds (unbounded train sets,
+/// test sets) are hashed into `2^30 .. 2^31 − 1`, where they can never hit a train level of a
+/// set that lies below `2^30`. Procgen's own level-seed generator (`rand_seed`, `num_levels`)
+/// is not used: hra's [`LevelSampler`](crate::LevelSampler) picks the seeds.
+///
+/// ## Actions, observation
+/// `Discrete(15)` in procgen's order ([`ACTION_NAMES`](super::ACTION_NAMES)); the observation
+/// is `[64, 64, 3]` u8 RGB drawn by [`render`](super::render) (procgen's geometry, our own art).
+/// [`ObsMode::Symbolic`] is refused with [`EnvError::UnsupportedObsMode`].
+///
+/// ## Episodes
+/// `terminated` when the game ends the episode (level complete, death); `truncated` when the
+/// step count reaches the game's timeout ([`ProcgenGame::timeout`]: maze 500, bigfish 6000,
+/// procgen's 1000 otherwise) without that. Unlike `ProcgenGym3Env`, `step` never resets: the
+/// observation after the last step is the episode's true last frame, and the next `reset`
+/// starts the next level.
+///
+/// ```
+/// use hra_envs::{Env, ObsMode, make};
+///
+/// let mut env = make("procgen-maze-v0", ObsMode::Rgb)?;
+/// env.reset(7); // procgen level 7, easy
+/// let mut obs = vec![0u8; env.spec().obs_len()]; // 64 × 64 × 3
+/// env.observe(&mut obs);
+/// let step = env.step(7); // RIGHT
+/// assert!(!step.truncated);
+/// assert!(make("procgen-maze-v0", ObsMode::Symbolic).is_err());
+/// # Ok::<(), hra_envs::EnvError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct ProcgenEnv {
+    spec: EnvSpec,
+    game: ProcgenGame,
+    renderer: ObsRenderer,
+    done: bool,
+    seed: u64,
+}
+
+impl ProcgenEnv {
+    /// The env of `game` in `mode`, reset to seed 0.
+    pub fn new(game: GameId, mode: DistributionMode) -> Self {
+        let g = new_game(game, mode);
+        let mut env = Self {
+            spec: spec_of(env_id(game, mode), &g),
+            game: g,
+            renderer: ObsRenderer::new(),
+            done: true,
+            seed: 0,
+        };
+        env.reset(0);
+        env
+    }
+
+    /// The env registered under `id` (see [`env_ids`]); only [`ObsMode::Rgb`].
+    pub fn from_id(id: &str, obs: ObsMode) -> Result<Self, EnvError> {
+        let Some((game, mode)) = parse_env_id(id) else {
+            return Err(EnvError::UnknownEnv {
+                id: id.to_string(),
+                known: env_ids().join(", "),
+            });
+        };
+        if obs == ObsMode::Symbolic {
+            return Err(symbolic_error(id));
+        }
+        Ok(Self::new(game, mode))
+    }
+
+    /// The game state (grid, entities, level seed, step count).
+    pub fn game(&self) -> &ProcgenGame {
+        &self.game
+    }
+
+    /// The reset seed of the current episode (its procgen level is [`level_seed_of`] of it).
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Whether the episode has ended (`step` panics until the next reset).
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+}
+
+impl Env for ProcgenEnv {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// Builds procgen level [`level_seed_of`]`(seed)`: the state `Game::reset` makes for that
+    /// level seed, with the per-episode bookkeeping that procgen carries over between episodes
+    /// (last move, reward timer) set to a fresh game's, so the episode depends on `seed` only.
+    fn reset(&mut self, seed: u64) {
+        let level = level_seed_of(seed);
+        let (eng, logic) = self.game.parts();
+        eng.current_level_seed = level;
+        eng.prev_level_seed = level;
+        // one episode left on this seed: `Game::reset` takes it instead of drawing a new one
+        eng.episodes_remaining = 1;
+        eng.last_move_action = 7;
+        eng.move_action = 0;
+        eng.special_action = 0;
+        eng.action_vx = 0.0;
+        eng.action_vy = 0.0;
+        eng.action_vrot = 0.0;
+        eng.step_rand_int = 0;
+        eng.last_reward_timer = 0;
+        eng.last_reward = -1.0;
+        eng.episode_done = false;
+        eng.reset(logic);
+        self.seed = seed;
+        self.done = false;
+        self.renderer.refresh(&self.game);
+    }
+
+    /// `Game::step` without the automatic reset. Panics if the episode has ended or
+    /// `action >= 15`.
+    fn step(&mut self, action: usize) -> Step {
+        assert!(
+            !self.done,
+            "ProcgenEnv::step called after the episode ended; call reset first"
+        );
+        assert!(
+            action < NUM_ACTIONS,
+            "procgen action {action} out of range (0..{NUM_ACTIONS})"
+        );
+        let (eng, logic) = self.game.parts();
+        eng.action = action as i32;
+        eng.cur_time += 1;
+        eng.step_data = StepData::default();
+        logic.game_step(eng);
+        let data = eng.step_data;
+        if data.reward != 0.0 {
+            eng.last_reward_timer = 10;
+            eng.last_reward = data.reward;
+        }
+        eng.prev_level_seed = eng.current_level_seed;
+        let terminated = data.done;
+        let truncated = !terminated && eng.cur_time >= eng.timeout;
+        eng.step_data.done = terminated || truncated;
+        eng.episode_done = eng.step_data.done;
+        self.done = terminated || truncated;
+        self.renderer.refresh(&self.game);
+        Step {
+            reward: f64::from(data.reward),
+            terminated,
+            truncated,
+        }
+    }
+
+    fn observe(&self, out: &mut [u8]) {
+        self.renderer.draw(&self.game, out);
+    }
+
+    fn render_text(&self) -> Option<String> {
+        Some(render::render_text(&self.game))
+    }
+
+    /// The observation's picture drawn at 256 × 256 (the same geometry at 4× resolution).
+    fn render_rgb(&self) -> Option<RgbImage> {
+        Some(RgbImage {
+            width: RENDER_SIZE,
+            height: RENDER_SIZE,
+            pixels: render::render(&self.game, RENDER_SIZE),
+        })
+    }
+}

@@ -1,0 +1,563 @@
+//! A pure-Rust, step-exact port of OpenAI Procgen 0.10.7's game engine and some of its games.
+//!
+//! License notice: this module ports the logic of [openai/procgen](https://github.com/openai/procgen)
+//! (MIT License, Copyright (c) 2019 OpenAI); the full license text is in `LICENSE-procgen` next
+//! to this file. The code is a reimplementation in Rust, not a copy of the C++.
+//!
+//! What is ported: the engine (`Game` + `BasicAbstractGame`: level seeding, time limits, the
+//! per-step random int, grid and entity movement with collisions, and every random draw a level
+//! makes for rendering choices such as the background, its offset, sprite themes and aspect
+//! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
+//! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
+//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
+//! distribution modes. The state after every step matches traces recorded from the real package
+//! (`tests/data/procgen/`, checked by [`replay_trace`]); the kept traces of miner, chaser,
+//! coinrun and leaper are of the `easy` mode only (their `hard` mode was checked once, with zero
+//! mismatches, against traces that are not kept here). [`render`] draws the
+//! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
+//! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
+//!
+//! Procgen's options that this port fixes to the gym3 defaults: `use_backgrounds = true`,
+//! `restrict_themes = false`, `use_monochrome_assets = false`, `use_generated_assets = false`,
+//! `paint_vel_info = false` (none of them changes the game logic except through asset choice).
+//!
+//! Points where the port had to read the C++ closely:
+//! - `float` state stays `f32`; mixed `float`/`double` expressions (`.9 * vx`, `sign(d) * r`,
+//!   `pow(rand01(), 1.4)`, `(x + .5) * scale`) are computed in `f64` and rounded where the C++
+//!   assigns to a `float`. `sqrt`/`floor`/`ceil` results only feed integer casts or exact sums,
+//!   so their `float`/`double` overload does not matter.
+//! - Asset sizes (aspect ratios, theme counts) are compiled in from procgen 0.10.7's PNGs; no
+//!   image is loaded. Generated assets (`use_generated_assets`) are not supported.
+//! - The agent is entity 0 (the C++ pushes it first after every `entities.clear()`); the C++
+//!   could in principle erase it from the list and keep using it, which cannot happen in the
+//!   ported games and is not reproduced.
+//! - The maze generator's stale Kruskal sets are dropped instead of kept (nothing reads them).
+//! - Miner's `diamonds_remaining` is not reset by a new level (the exit test of an episode's
+//!   first step sees the previous episode's count, as in the C++). Grid lookups by linear index
+//!   (`get_obj(idx)`, miner and chaser) wrap across rows and are out of bounds only outside
+//!   `0..w*h`.
+//! - Chaser: an enemy with no open way would make the C++ divide by zero; the port keeps its
+//!   heading instead (the no-dead-end mazes never get there).
+//! - CoinRun's crate test (`is_blocked_ents`) looks at the agent whoever the mover is, and
+//!   Leaper's `rand_sign() * randrange(..)` draws the sign first, both as the traces confirm.
+//!
+//! ```
+//! use hra_envs::procgen::{DistributionMode, GameId, ProcgenGame, ProcgenOptions};
+//! let opts = ProcgenOptions {
+//!     distribution_mode: DistributionMode::Easy,
+//!     num_levels: 1,
+//!     ..ProcgenOptions::new(GameId::Maze)
+//! };
+//! let mut game = ProcgenGame::new(opts).unwrap();
+//! let (reward, first) = game.act(7); // RIGHT
+//! assert!(reward == 0.0 && !first);
+//! assert_eq!(game.cur_time(), 1);
+//! ```
+
+mod art;
+mod bigfish;
+mod chaser;
+mod coinrun;
+mod engine;
+mod env;
+mod heist;
+mod leaper;
+mod maze;
+mod mazegen;
+mod miner;
+pub mod render;
+pub mod rng;
+mod score;
+pub mod seeding;
+pub mod trace;
+
+use thiserror::Error;
+
+pub use engine::{
+    AGENT_OBJ, DOOR_OBJ, EXIT_OBJ, EXPLOSION, EXPLOSION5, Entity, Grid, INVALID_OBJ, KEY_OBJ,
+    PLAYER, SPACE, TRAIL, WALL_OBJ,
+};
+pub use env::{ProcgenEnv, env_id, env_ids, env_spec, level_seed_of, parse_env_id};
+pub use score::{ScoreRange, score_range};
+pub use trace::{Mismatch, ReplayReport, Trace, replay_trace, replay_trace_as};
+
+use engine::{Engine, GameLogic};
+use seeding::LevelSeeder;
+
+/// Object ids of the ported games (grid ids and entity types are per game).
+pub mod ids {
+    /// Maze.
+    pub mod maze {
+        pub use super::super::maze::GOAL;
+    }
+    /// Heist.
+    pub mod heist {
+        pub use super::super::heist::{EXIT, KEY, KEY_ON_RING, LOCKED_DOOR};
+    }
+    /// BigFish.
+    pub mod bigfish {
+        pub use super::super::bigfish::FISH;
+    }
+    /// Chaser.
+    pub mod chaser {
+        pub use super::super::chaser::{
+            ENEMY, ENEMY_EGG, ENEMY_WEAK, ENEMY2, ENEMY3, LARGE_ORB, MARKER, MAZE_WALL, ORB,
+        };
+    }
+    /// CoinRun.
+    pub mod coinrun {
+        pub use super::super::coinrun::{
+            CRATE, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, GOAL, LAVA_MID, LAVA_TOP, PLAYER_JUMP,
+            PLAYER_RIGHT1, PLAYER_RIGHT2, SAW, SAW2, WALL_MID, WALL_TOP,
+        };
+    }
+    /// Leaper.
+    pub mod leaper {
+        pub use super::super::leaper::{CAR, FINISH_LINE, LOG, ROAD, WATER};
+    }
+    /// Miner.
+    pub mod miner {
+        pub use super::super::miner::{
+            BOULDER, DIAMOND, DIRT, ENEMY, EXIT, MOVING_BOULDER, MOVING_DIAMOND, OOB_WALL,
+        };
+    }
+}
+
+/// Number of actions of every procgen game.
+pub const NUM_ACTIONS: usize = 15;
+
+/// The 15 actions in procgen's order (`get_combos`): moves 0–8 are `(dx, dy)` =
+/// `(a / 3 - 1, a % 3 - 1)`, 9–14 the special keys (unused by all ported games).
+pub const ACTION_NAMES: [&str; NUM_ACTIONS] = [
+    "LEFT+DOWN",
+    "LEFT",
+    "LEFT+UP",
+    "DOWN",
+    "NOOP",
+    "UP",
+    "RIGHT+DOWN",
+    "RIGHT",
+    "RIGHT+UP",
+    "D",
+    "A",
+    "W",
+    "S",
+    "Q",
+    "E",
+];
+
+/// Names of all procgen games (ported or not), for error messages.
+const PROCGEN_GAMES: [&str; 16] = [
+    "bigfish",
+    "bossfight",
+    "caveflyer",
+    "chaser",
+    "climber",
+    "coinrun",
+    "dodgeball",
+    "fruitbot",
+    "heist",
+    "jumper",
+    "leaper",
+    "maze",
+    "miner",
+    "ninja",
+    "plunder",
+    "starpilot",
+];
+
+/// Errors of the procgen port.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ProcgenError {
+    /// The name is no procgen game.
+    #[error(
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+    )]
+    UnknownGame(String),
+    /// A real procgen game this port does not have yet.
+    #[error(
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+    )]
+    UnsupportedGame(String),
+    /// The name is no procgen distribution mode.
+    #[error("unknown distribution_mode `{0}`: use easy or hard")]
+    UnknownDistributionMode(String),
+    /// A procgen distribution mode this port does not support for the game.
+    #[error("distribution_mode `{mode}` is not supported for {game}: use easy or hard")]
+    UnsupportedDistributionMode {
+        /// The game.
+        game: String,
+        /// The mode asked for.
+        mode: String,
+    },
+    /// Level seeds would overflow the C++ `int`.
+    #[error("start_level + num_levels = {0} exceeds 2147483647: lower start_level or num_levels")]
+    LevelRangeTooLarge(u64),
+    /// An action outside `0..15`.
+    #[error("action {0} out of range: procgen actions are 0..=14")]
+    InvalidAction(usize),
+    /// The trace is of another game than the one asked for.
+    #[error("trace is of game `{found}`, expected `{expected}`: pass a {expected} trace")]
+    TraceGameMismatch {
+        /// The game asked for.
+        expected: String,
+        /// The trace's game.
+        found: String,
+    },
+    /// The trace JSON does not follow the schema.
+    #[error("malformed procgen trace: {0}")]
+    MalformedTrace(String),
+}
+
+/// The ported games.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GameId {
+    /// `maze`: grid-step maze to a piece of cheese (reward 10, timeout 500).
+    Maze,
+    /// `heist`: keys, locks and a gem (reward 10, timeout 1000).
+    Heist,
+    /// `bigfish`: eat smaller fish (reward 1 each, 10 at 30 eaten, timeout 6000).
+    #[serde(rename = "bigfish")]
+    BigFish,
+    /// `miner`: dig for diamonds under falling boulders, then exit (reward 1 per diamond, 10 at
+    /// the exit, timeout 1000).
+    Miner,
+    /// `chaser`: eat the orbs of a maze while enemies chase the agent (0.04 per orb, 10 when
+    /// all are eaten, timeout 1000).
+    Chaser,
+    /// `coinrun`: a platformer, run right past lava, saws and enemies to the coin (reward 10,
+    /// timeout 1000).
+    #[serde(rename = "coinrun")]
+    CoinRun,
+    /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
+    /// timeout 500).
+    Leaper,
+}
+
+impl GameId {
+    /// All ported games.
+    pub const ALL: [GameId; 7] = [
+        GameId::Maze,
+        GameId::Heist,
+        GameId::BigFish,
+        GameId::Miner,
+        GameId::Chaser,
+        GameId::CoinRun,
+        GameId::Leaper,
+    ];
+
+    /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
+    /// `"coinrun"`, `"leaper"`).
+    pub fn parse(name: &str) -> Result<Self, ProcgenError> {
+        match name {
+            "maze" => Ok(Self::Maze),
+            "heist" => Ok(Self::Heist),
+            "bigfish" => Ok(Self::BigFish),
+            "miner" => Ok(Self::Miner),
+            "chaser" => Ok(Self::Chaser),
+            "coinrun" => Ok(Self::CoinRun),
+            "leaper" => Ok(Self::Leaper),
+            other if PROCGEN_GAMES.contains(&other) => {
+                Err(ProcgenError::UnsupportedGame(other.to_string()))
+            }
+            other => Err(ProcgenError::UnknownGame(other.to_string())),
+        }
+    }
+
+    /// Procgen's name of the game.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Maze => "maze",
+            Self::Heist => "heist",
+            Self::BigFish => "bigfish",
+            Self::Miner => "miner",
+            Self::Chaser => "chaser",
+            Self::CoinRun => "coinrun",
+            Self::Leaper => "leaper",
+        }
+    }
+}
+
+impl std::fmt::Display for GameId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Procgen's `distribution_mode` (the ported ones).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DistributionMode {
+    /// `easy` (0).
+    Easy,
+    /// `hard` (1), procgen's default.
+    Hard,
+}
+
+impl DistributionMode {
+    /// Parses a mode name for `game`; `extreme`, `memory` and `exploration` are real procgen
+    /// modes this port does not have.
+    pub fn parse_for(game: GameId, name: &str) -> Result<Self, ProcgenError> {
+        match name {
+            "easy" => Ok(Self::Easy),
+            "hard" => Ok(Self::Hard),
+            "extreme" | "memory" | "exploration" => {
+                Err(ProcgenError::UnsupportedDistributionMode {
+                    game: game.name().to_string(),
+                    mode: name.to_string(),
+                })
+            }
+            other => Err(ProcgenError::UnknownDistributionMode(other.to_string())),
+        }
+    }
+
+    /// `"easy"` or `"hard"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Easy => "easy",
+            Self::Hard => "hard",
+        }
+    }
+}
+
+/// Options of one procgen game, as given to `ProcgenGym3Env`.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ProcgenOptions {
+    /// Which game.
+    pub game: GameId,
+    /// Level distribution.
+    pub distribution_mode: DistributionMode,
+    /// How many distinct levels (`0`: unlimited, seeds drawn from `0..2^31-1`).
+    pub num_levels: u32,
+    /// First level seed (with `num_levels > 0`).
+    pub start_level: u32,
+    /// Seed of the level-seed generator (`rand_seed` of the Python env).
+    pub rand_seed: u32,
+    /// Procgen's `use_sequential_levels`: after a completed level go on with `seed + 997`
+    /// without ending the episode.
+    pub use_sequential_levels: bool,
+    /// Index of this game inside a `VecGame` (`num=N` env): game `k` seeds its level-seed
+    /// generator with the `(k+1)`-th output of the `rand_seed` generator.
+    pub env_index: u32,
+}
+
+impl ProcgenOptions {
+    /// The Python defaults for `game`: hard mode, unlimited levels from 0, `rand_seed` 0, env 0.
+    pub fn new(game: GameId) -> Self {
+        Self {
+            game,
+            distribution_mode: DistributionMode::Hard,
+            num_levels: 0,
+            start_level: 0,
+            rand_seed: 0,
+            use_sequential_levels: false,
+            env_index: 0,
+        }
+    }
+
+    /// Checks that the level range fits the C++ `int` seeds.
+    pub fn validate(&self) -> Result<(), ProcgenError> {
+        let top = u64::from(self.start_level) + u64::from(self.num_levels);
+        if top > i32::MAX as u64 {
+            return Err(ProcgenError::LevelRangeTooLarge(top));
+        }
+        Ok(())
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Logic {
+    Maze(maze::Maze),
+    Heist(heist::Heist),
+    BigFish(bigfish::BigFish),
+    Miner(miner::Miner),
+    Chaser(chaser::Chaser),
+    CoinRun(coinrun::CoinRun),
+    Leaper(leaper::Leaper),
+}
+
+/// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
+/// initial reset, and an episode end resets automatically inside [`ProcgenGame::act`].
+#[derive(Debug, Clone)]
+pub struct ProcgenGame {
+    options: ProcgenOptions,
+    engine: Engine,
+    logic: Logic,
+}
+
+impl ProcgenGame {
+    /// Builds the game and its first level.
+    pub fn new(options: ProcgenOptions) -> Result<Self, ProcgenError> {
+        options.validate()?;
+        let seeder = LevelSeeder::new(
+            options.rand_seed,
+            options.num_levels,
+            options.start_level,
+            options.env_index,
+        );
+        let mut engine = Engine::new(
+            options.distribution_mode,
+            options.use_sequential_levels,
+            seeder,
+        );
+        let logic = match options.game {
+            GameId::Maze => {
+                maze::Maze::configure(&mut engine);
+                Logic::Maze(maze::Maze::default())
+            }
+            GameId::Heist => {
+                heist::Heist::configure(&mut engine);
+                Logic::Heist(heist::Heist::default())
+            }
+            GameId::BigFish => {
+                bigfish::BigFish::configure(&mut engine);
+                Logic::BigFish(bigfish::BigFish::default())
+            }
+            GameId::Miner => {
+                miner::Miner::configure(&mut engine);
+                Logic::Miner(miner::Miner::default())
+            }
+            GameId::Chaser => {
+                chaser::Chaser::configure(&mut engine);
+                Logic::Chaser(chaser::Chaser::default())
+            }
+            GameId::CoinRun => {
+                coinrun::CoinRun::configure(&mut engine);
+                Logic::CoinRun(coinrun::CoinRun::default())
+            }
+            GameId::Leaper => {
+                leaper::Leaper::configure(&mut engine);
+                Logic::Leaper(leaper::Leaper::default())
+            }
+        };
+        let mut game = Self {
+            options,
+            engine,
+            logic,
+        };
+        let (eng, logic) = game.parts();
+        eng.reset(logic);
+        Ok(game)
+    }
+
+    fn parts(&mut self) -> (&mut Engine, &mut dyn GameLogic) {
+        let logic: &mut dyn GameLogic = match &mut self.logic {
+            Logic::Maze(g) => g,
+            Logic::Heist(g) => g,
+            Logic::BigFish(g) => g,
+            Logic::Miner(g) => g,
+            Logic::Chaser(g) => g,
+            Logic::CoinRun(g) => g,
+            Logic::Leaper(g) => g,
+        };
+        (&mut self.engine, logic)
+    }
+
+    /// One step with `action` (`0..15`, see [`ACTION_NAMES`]); returns `(reward, first)` where
+    /// `first` says the episode ended and the state is already the next episode's.
+    ///
+    /// # Panics
+    /// If `action >= 15` (use [`ProcgenGame::try_act`] to get an error instead).
+    pub fn act(&mut self, action: usize) -> (f32, bool) {
+        match self.try_act(action) {
+            Ok(out) => out,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// Like [`ProcgenGame::act`], with an error for an out-of-range action.
+    pub fn try_act(&mut self, action: usize) -> Result<(f32, bool), ProcgenError> {
+        if action >= NUM_ACTIONS {
+            return Err(ProcgenError::InvalidAction(action));
+        }
+        let (eng, logic) = self.parts();
+        eng.step(logic, action as i32);
+        Ok((eng.step_data.reward, eng.step_data.done))
+    }
+
+    /// The options the game was built with.
+    pub fn options(&self) -> &ProcgenOptions {
+        &self.options
+    }
+
+    /// The game.
+    pub fn game(&self) -> GameId {
+        self.options.game
+    }
+
+    /// The level grid (object ids; `main_width × main_height` world cells).
+    pub fn grid(&self) -> &Grid {
+        &self.engine.grid
+    }
+
+    /// All entities in the game's order; entity 0 is the agent.
+    pub fn entities(&self) -> &[Entity] {
+        &self.engine.entities
+    }
+
+    /// The agent.
+    pub fn agent(&self) -> &Entity {
+        &self.engine.entities[engine::AGENT]
+    }
+
+    /// Steps taken in the current episode.
+    pub fn cur_time(&self) -> i32 {
+        self.engine.cur_time
+    }
+
+    /// The step limit of an episode.
+    pub fn timeout(&self) -> i32 {
+        self.engine.timeout
+    }
+
+    /// Seed of the level being played.
+    pub fn level_seed(&self) -> i32 {
+        self.engine.current_level_seed
+    }
+
+    /// Seed of the level the last step was played in (differs from [`ProcgenGame::level_seed`]
+    /// right after an automatic reset).
+    pub fn prev_level_seed(&self) -> i32 {
+        self.engine.prev_level_seed
+    }
+
+    /// Whether the last step completed its level (`prev_level_complete` of procgen's info).
+    pub fn level_complete(&self) -> bool {
+        self.engine.step_data.level_complete
+    }
+
+    /// The per-step `rand_gen.randint(0, 1000000)` of the last step (0 before the first).
+    pub fn step_rand_int(&self) -> i32 {
+        self.engine.step_rand_int
+    }
+
+    /// Which of the game's background images the level shows.
+    pub fn background_index(&self) -> i32 {
+        self.engine.background_index
+    }
+
+    /// Horizontal offset of the background image, a fraction in `[0, 1]`.
+    pub fn bg_pct_x(&self) -> f32 {
+        self.engine.bg_pct_x
+    }
+
+    /// Whether the view is centred on the agent (false in all ported games and modes).
+    pub fn center_agent(&self) -> bool {
+        self.engine.center_agent
+    }
+
+    /// Side of the visible square in world units when the view is centred on the agent.
+    pub fn visibility(&self) -> f32 {
+        self.engine.visibility
+    }
+
+    /// Heist: which keys the agent holds (`KEY_ON_RING` entity `k` is drawn once it holds key
+    /// `k`); `None` for other games.
+    pub fn heist_keys(&self) -> Option<&[bool]> {
+        match &self.logic {
+            Logic::Heist(h) => Some(&h.has_keys),
+            _ => None,
+        }
+    }
+}
