@@ -337,3 +337,19 @@ fn random_play_keeps_invariants_long() {
         }
     }
 }
+
+/// Hard mode of miner, chaser and leaper, recorded from a rebuild of procgen 0.10.7
+/// (`tests/data/procgen/mirror/README.md`).
+#[test]
+fn hard_mode_traces_of_the_later_games_replay_exactly() {
+    for (name, game, steps) in [
+        ("miner-hard-L0x1.json", GameId::Miner, 951),
+        ("chaser-hard-L0x1.json", GameId::Chaser, 269),
+        ("leaper-hard-L2x1.json", GameId::Leaper, 167),
+    ] {
+        let path = data_dir().join("mirror").join(name);
+        let report = replay_trace_as(game, &read(&path)).unwrap();
+        assert!(report.is_exact(), "{name}: {report}");
+        assert_eq!((report.steps, report.episodes_ended), (steps, 3), "{name}");
+    }
+}

@@ -11,9 +11,9 @@
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
 //! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
 //! distribution modes. The state after every step matches traces recorded from the real package
-//! (`tests/data/procgen/`, checked by [`replay_trace`]); the kept traces of miner, chaser,
-//! coinrun and leaper are of the `easy` mode only (their `hard` mode was checked once, with zero
-//! mismatches, against traces that are not kept here). [`render`] draws the
+//! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
+//! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
+//! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
 //! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
 //! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
 //!
