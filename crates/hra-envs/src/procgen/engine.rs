@@ -471,19 +471,9 @@ impl Engine {
         self.action = self.default_action;
     }
 
-    /// `Game::step` with the action already stored: one game step, the time limit, and the
-    /// automatic reset at the end of an episode.
+    /// `Game::step`: [`Engine::advance`], then the automatic reset at the end of an episode.
     pub fn step<L: GameLogic + ?Sized>(&mut self, logic: &mut L, action: i32) {
-        self.action = action;
-        self.cur_time += 1;
-        self.step_data = StepData::default();
-        logic.game_step(self);
-        self.step_data.done = self.step_data.done || self.cur_time >= self.timeout;
-        if self.step_data.reward != 0.0 {
-            self.last_reward_timer = 10;
-            self.last_reward = self.step_data.reward;
-        }
-        self.prev_level_seed = self.current_level_seed;
+        self.advance(logic, action);
         if self.step_data.done {
             self.reset(logic);
         }
@@ -491,6 +481,24 @@ impl Engine {
             self.step_data.done = false;
         }
         self.episode_done = self.step_data.done;
+    }
+
+    /// The part of `Game::step` before its automatic reset: one game step, the reward timer and
+    /// the time limit (`step_data.done` is set when either ends the episode). Returns whether
+    /// the game itself ended it (death, level complete), as opposed to the time limit alone.
+    pub fn advance<L: GameLogic + ?Sized>(&mut self, logic: &mut L, action: i32) -> bool {
+        self.action = action;
+        self.cur_time += 1;
+        self.step_data = StepData::default();
+        logic.game_step(self);
+        let ended_by_game = self.step_data.done;
+        self.step_data.done = ended_by_game || self.cur_time >= self.timeout;
+        if self.step_data.reward != 0.0 {
+            self.last_reward_timer = 10;
+            self.last_reward = self.step_data.reward;
+        }
+        self.prev_level_seed = self.current_level_seed;
+        ended_by_game
     }
 
     // ---- grid ---------------------------------------------------------------------------------

@@ -2,7 +2,6 @@
 
 use std::sync::OnceLock;
 
-use super::engine::StepData;
 use super::render::{self, ObsRenderer, RENDER_SIZE};
 use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenGame, ProcgenOptions};
 use crate::{Env, EnvError, EnvSpec, ObsMode, RgbImage, SplitMix64, Step};
@@ -226,7 +225,7 @@ impl Env for ProcgenEnv {
         self.renderer.refresh(&self.game);
     }
 
-    /// `Game::step` without the automatic reset. Panics if the episode has ended or
+    /// `Game::step` without the automatic reset (`Engine::advance`). Panics if the episode has ended or
     /// `action >= 15`.
     fn step(&mut self, action: usize) -> Step {
         assert!(
@@ -238,24 +237,14 @@ impl Env for ProcgenEnv {
             "procgen action {action} out of range (0..{NUM_ACTIONS})"
         );
         let (eng, logic) = self.game.parts();
-        eng.action = action as i32;
-        eng.cur_time += 1;
-        eng.step_data = StepData::default();
-        logic.game_step(eng);
-        let data = eng.step_data;
-        if data.reward != 0.0 {
-            eng.last_reward_timer = 10;
-            eng.last_reward = data.reward;
-        }
-        eng.prev_level_seed = eng.current_level_seed;
-        let terminated = data.done;
-        let truncated = !terminated && eng.cur_time >= eng.timeout;
-        eng.step_data.done = terminated || truncated;
+        let terminated = eng.advance(logic, action as i32);
+        let truncated = !terminated && eng.step_data.done;
+        let reward = eng.step_data.reward;
         eng.episode_done = eng.step_data.done;
-        self.done = terminated || truncated;
+        self.done = eng.step_data.done;
         self.renderer.refresh(&self.game);
         Step {
-            reward: f64::from(data.reward),
+            reward: f64::from(reward),
             terminated,
             truncated,
         }
