@@ -39,12 +39,10 @@ fn temp_file(name: &str, contents: &str) -> PathBuf {
     p
 }
 
-#[test]
-fn replay_of_every_recorded_trace_has_zero_mismatches() {
-    let files = traces();
-    assert_eq!(files.len(), 5);
-    let mut args = vec!["env", "replay"];
+/// `hra env replay FILES…`: exit code 0 and one line per file, returned.
+fn replay_all(files: &[PathBuf]) -> String {
     let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+    let mut args = vec!["env", "replay"];
     args.extend(names.iter().map(String::as_str));
     let out = hra(&args);
     let text = stdout(&out);
@@ -54,10 +52,21 @@ fn replay_of_every_recorded_trace_has_zero_mismatches() {
         "{text}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), 5, "one line per file:\n{text}");
+    assert_eq!(
+        text.lines().count(),
+        files.len(),
+        "one line per file:\n{text}"
+    );
+    text
+}
+
+#[test]
+fn replay_of_every_recorded_trace_has_zero_mismatches() {
+    let files = traces();
+    assert_eq!(files.len(), 5);
+    let text = replay_all(&files);
     let mut steps = 0;
-    for line in lines {
+    for line in text.lines() {
         assert!(line.ends_with("mismatches 0"), "{line}");
         let s: usize = line
             .split("steps ")
@@ -195,20 +204,8 @@ fn procgen_traces() -> Vec<PathBuf> {
 fn replay_of_every_procgen_trace_has_zero_mismatches() {
     let files = procgen_traces();
     assert_eq!(files.len(), 31, "every shared trace of the 7 games");
-    let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
-    let mut args = vec!["env", "replay"];
-    args.extend(names.iter().map(String::as_str));
-    let out = hra(&args);
-    let text = stdout(&out);
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "{text}{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines.len(), files.len(), "one line per file:\n{text}");
-    for (line, file) in lines.iter().zip(&files) {
+    let text = replay_all(&files);
+    for (line, file) in text.lines().zip(&files) {
         let game = file.file_name().unwrap().to_string_lossy();
         let game = game.split('-').next().unwrap();
         assert!(line.contains(&format!("procgen {game}:")), "{line}");
