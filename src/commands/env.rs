@@ -148,21 +148,10 @@ pub struct BenchArgs {
     seed: u64,
 }
 
-/// CPU seconds used by this process so far (all threads; Linux `/proc/self/stat`).
-fn process_cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let utime: f64 = fields.get(11)?.parse().ok()?;
-    let stime: f64 = fields.get(12)?.parse().ok()?;
-    Some((utime + stime) / 100.0) // USER_HZ is 100 on Linux
-}
-
 fn measured<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, Option<f64>)> {
-    let before = process_cpu_seconds();
+    let before = bench::process_cpu_seconds();
     let out = f()?;
-    let cpu = match (before, process_cpu_seconds()) {
+    let cpu = match (before, bench::process_cpu_seconds()) {
         (Some(a), Some(b)) => Some(b - a),
         _ => None,
     };

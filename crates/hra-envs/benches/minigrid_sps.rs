@@ -5,29 +5,6 @@
 
 use hra_envs::{LevelSampler, ObsMode, VecEnvConfig, bench, minigrid};
 
-/// CPU seconds of this process so far (all threads), from `/proc/self/stat` (Linux; 0 elsewhere).
-fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    let Some(end) = stat.rfind(')') else {
-        return 0.0;
-    };
-    let f: Vec<f64> = stat[end + 2..]
-        .split_whitespace()
-        .map(|x| x.parse().unwrap_or(0.0))
-        .collect();
-    (f[11] + f[12]) / 100.0
-}
-
-/// Runs `f`, returning its steps/s per wall second and per CPU second.
-fn rates(f: impl FnOnce() -> bench::BenchRun) -> (f64, f64) {
-    let c0 = cpu_seconds();
-    let run = f();
-    let cpu = cpu_seconds() - c0;
-    (run.steps_per_sec(), run.steps as f64 / cpu.max(1e-9))
-}
-
 fn main() {
     let steps: u64 = std::env::args()
         .skip(1)
@@ -44,7 +21,8 @@ fn main() {
             (ObsMode::Rgb, "rgb", steps / 4),
         ] {
             let mut env = hra_envs::make(id, mode).expect("registered id");
-            let single = rates(|| bench::single_env(env.as_mut(), n, 0).expect("bench runs"));
+            let single =
+                bench::rates(|| bench::single_env(env.as_mut(), n, 0).expect("bench runs"));
             let vec = |threads| {
                 let cfg = VecEnvConfig {
                     threads,
@@ -52,7 +30,7 @@ fn main() {
                     levels: LevelSampler::train(0, 0).expect("valid range"),
                     ..VecEnvConfig::new(id, mode, 64, 0)
                 };
-                rates(|| bench::vec_env(&cfg, n).expect("bench runs"))
+                bench::rates(|| bench::vec_env(&cfg, n).expect("bench runs"))
             };
             let (v1, v2) = (vec(1), vec(2));
             let reset = bench::reset_time(env.as_mut(), 2000, 0).expect("resets run");

@@ -11,29 +11,6 @@ use std::time::Instant;
 use hra_envs::procgen::env_ids;
 use hra_envs::{Env, LevelSampler, ObsMode, SplitMix64, VecEnvConfig, bench};
 
-/// CPU seconds of this process so far (all threads), from `/proc/self/stat` (Linux; 0 elsewhere).
-fn cpu_seconds() -> f64 {
-    let Ok(stat) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
-    let Some(end) = stat.rfind(')') else {
-        return 0.0;
-    };
-    let f: Vec<f64> = stat[end + 2..]
-        .split_whitespace()
-        .map(|x| x.parse().unwrap_or(0.0))
-        .collect();
-    (f[11] + f[12]) / 100.0
-}
-
-/// Runs `f`, returning its steps/s per wall second and per CPU second.
-fn rates(f: impl FnOnce() -> bench::BenchRun) -> (f64, f64) {
-    let c0 = cpu_seconds();
-    let run = f();
-    let cpu = cpu_seconds() - c0;
-    (run.steps_per_sec(), run.steps as f64 / cpu.max(1e-9))
-}
-
 /// Mean time of one `observe` in µs, over frames of a random-action rollout.
 fn observe_us(env: &mut dyn Env) -> f64 {
     let mut buf = vec![0u8; env.spec().obs_len()];
@@ -67,14 +44,15 @@ fn main() {
     );
     for &id in env_ids() {
         let mut env = hra_envs::make(id, ObsMode::Rgb).expect("registered id");
-        let single = rates(|| bench::single_env(env.as_mut(), steps, 0).expect("bench runs"));
+        let single =
+            bench::rates(|| bench::single_env(env.as_mut(), steps, 0).expect("bench runs"));
         let cfg = VecEnvConfig {
             threads: 1,
             min_envs_per_thread: 1,
             levels: LevelSampler::train(0, 0).expect("valid range"),
             ..VecEnvConfig::new(id, ObsMode::Rgb, 64, 0)
         };
-        let vec = rates(|| bench::vec_env(&cfg, steps).expect("bench runs"));
+        let vec = bench::rates(|| bench::vec_env(&cfg, steps).expect("bench runs"));
         let obs = observe_us(env.as_mut());
         let reset = bench::reset_time(env.as_mut(), 2000, 0).expect("resets run");
         let cell = |(w, c): (f64, f64)| format!("{:.0}k ({:.0}k)", w / 1e3, c / 1e3);

@@ -88,3 +88,27 @@ pub fn reset_time(env: &mut dyn Env, count: u32, seed: u64) -> Result<Duration, 
     }
     Ok(start.elapsed() / count.max(1))
 }
+
+/// CPU seconds this process has used so far, all threads (Linux's `/proc/self/stat`, utime +
+/// stime at `USER_HZ` = 100; `None` where it cannot be read).
+pub fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // The fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
+/// Runs `f` and returns its steps per wall second and per CPU second of this process (0 when
+/// the CPU time cannot be read).
+pub fn rates(f: impl FnOnce() -> BenchRun) -> (f64, f64) {
+    let before = process_cpu_seconds();
+    let run = f();
+    let per_cpu = match (before, process_cpu_seconds()) {
+        (Some(a), Some(b)) if b > a => run.steps as f64 / (b - a),
+        _ => 0.0,
+    };
+    (run.steps_per_sec(), per_cpu)
+}
