@@ -72,9 +72,13 @@ fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
                 "cannot read trace {p}: {e}; pass an existing trace JSON file"
             ))
         })?;
-        let is_procgen = serde_json::from_str::<serde_json::Value>(&text)
-            .map(|v| v.get("game").is_some())
-            .unwrap_or(false);
+        // Procgen's traces name their game; MiniGrid's do not. The probe skips everything else
+        // without building it, so each trace is parsed into a tree once, by its own parser.
+        #[derive(serde::Deserialize)]
+        struct Probe {
+            game: Option<serde::de::IgnoredAny>,
+        }
+        let is_procgen = serde_json::from_str::<Probe>(&text).is_ok_and(|p| p.game.is_some());
         let (summary, first) = if is_procgen {
             let report = match expected_game {
                 Some(game) => procgen::replay_trace_as(game, &text),
@@ -148,14 +152,18 @@ pub struct BenchArgs {
     seed: u64,
 }
 
-fn measured<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, Option<f64>)> {
+/// Runs one bench; returns it with its steps per CPU-second of this process (`None` when the
+/// CPU time cannot be read or is too short to count).
+fn measured(
+    f: impl FnOnce() -> anyhow::Result<bench::BenchRun>,
+) -> anyhow::Result<(bench::BenchRun, Option<f64>)> {
     let before = bench::process_cpu_seconds();
-    let out = f()?;
-    let cpu = match (before, bench::process_cpu_seconds()) {
-        (Some(a), Some(b)) => Some(b - a),
+    let run = f()?;
+    let per_cpu = match (before, bench::process_cpu_seconds()) {
+        (Some(a), Some(b)) if b > a => Some(run.steps as f64 / (b - a)),
         _ => None,
     };
-    Ok((out, cpu))
+    Ok((run, per_cpu))
 }
 
 /// Python minigrid 3.2.0 single-env steps per CPU-second on this machine type (minigrid.md §11).
@@ -181,16 +189,16 @@ fn default_obs(env_id: &str) -> ObsMode {
 /// procgen 0.10.7's steps per CPU-second with 64 envs and RGB observations on this machine type
 /// (`ProcgenGym3Env(num=64)`, easy; docs/envs/procgen.md).
 fn procgen_anchor(env_id: &str) -> Option<(&'static str, f64)> {
+    use hra_envs::procgen::GameId;
     let (game, _) = hra_envs::procgen::parse_env_id(env_id)?;
-    let per_cpu_s = match game.name() {
-        "maze" => 19_581.0,
-        "heist" => 26_952.0,
-        "bigfish" => 34_374.0,
-        "miner" => 19_342.0,
-        "chaser" => 26_917.0,
-        "coinrun" => 15_994.0,
-        "leaper" => 25_144.0,
-        _ => return None,
+    let per_cpu_s = match game {
+        GameId::Maze => 19_581.0,
+        GameId::Heist => 26_952.0,
+        GameId::BigFish => 34_374.0,
+        GameId::Miner => 19_342.0,
+        GameId::Chaser => 26_917.0,
+        GameId::CoinRun => 15_994.0,
+        GameId::Leaper => 25_144.0,
     };
     Some((game.name(), per_cpu_s))
 }
@@ -211,23 +219,18 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
         ));
     }
     let mut env = hra_envs::make(&args.env_id, obs).map_err(|e| InputError::new(e.to_string()))?;
-    let mode = match obs {
-        ObsMode::Symbolic => "symbolic",
-        ObsMode::Rgb => "rgb",
-    };
     println!(
-        "hra env bench {}  obs={mode} {:?}  random actions, resets included",
+        "hra env bench {}  obs={} {:?}  random actions, resets included",
         args.env_id,
+        obs.name(),
         env.spec().obs_shape
     );
     println!(
         "{:<28} {:>12} {:>9} {:>9} {:>14} {:>16}",
         "config", "env steps", "episodes", "wall s", "steps/s", "steps/CPU-s"
     );
-    let row = |label: &str, run: &bench::BenchRun, cpu: Option<f64>| {
-        let per_cpu = cpu.filter(|&c| c > 0.0).map_or("n/a".to_string(), |c| {
-            format!("{:.0}", run.steps as f64 / c)
-        });
+    let row = |label: &str, run: &bench::BenchRun, per_cpu: Option<f64>| {
+        let per_cpu = per_cpu.map_or("n/a".to_string(), |r| format!("{r:.0}"));
         println!(
             "{:<28} {:>12} {:>9} {:>9.3} {:>14.0} {:>16}",
             label,
@@ -239,11 +242,10 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
         );
     };
 
-    let (run, cpu) = measured(|| {
+    let (run, single_per_cpu) = measured(|| {
         bench::single_env(env.as_mut(), args.steps, args.seed).context("single-env bench")
     })?;
-    row("single env", &run, cpu);
-    let single_per_cpu = cpu.filter(|&c| c > 0.0).map(|c| run.steps as f64 / c);
+    row("single env", &run, single_per_cpu);
 
     let mut vec_per_cpu = Vec::new();
     for &threads in &args.threads {
@@ -253,14 +255,15 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
             levels: LevelSampler::train(0, 0).context("level range")?,
             ..VecEnvConfig::new(&args.env_id, obs, args.envs, args.seed)
         };
-        let (run, cpu) = measured(|| bench::vec_env(&config, args.steps).context("VecEnv bench"))?;
+        let (run, per_cpu) =
+            measured(|| bench::vec_env(&config, args.steps).context("VecEnv bench"))?;
         row(
             &format!("VecEnv x{} threads={threads}", args.envs),
             &run,
-            cpu,
+            per_cpu,
         );
-        if let Some(c) = cpu.filter(|&c| c > 0.0) {
-            vec_per_cpu.push((threads, run.steps as f64 / c));
+        if let Some(r) = per_cpu {
+            vec_per_cpu.push((threads, r));
         }
     }
 
