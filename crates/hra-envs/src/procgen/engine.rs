@@ -471,6 +471,27 @@ impl Engine {
         self.action = self.default_action;
     }
 
+    /// `Game::reset` on `level_seed` instead of the seeder's next one, with the bookkeeping that
+    /// Procgen carries from one episode to the next (last move, action state, reward timer) at a
+    /// new game's values, so the episode depends on `level_seed` only.
+    pub fn reset_to_level<L: GameLogic + ?Sized>(&mut self, logic: &mut L, level_seed: i32) {
+        self.current_level_seed = level_seed;
+        self.prev_level_seed = level_seed;
+        // one episode left on this seed: `reset` plays it instead of drawing a new one
+        self.episodes_remaining = 1;
+        self.last_move_action = 7;
+        self.move_action = 0;
+        self.special_action = 0;
+        self.action_vx = 0.0;
+        self.action_vy = 0.0;
+        self.action_vrot = 0.0;
+        self.step_rand_int = 0;
+        self.last_reward_timer = 0;
+        self.last_reward = -1.0;
+        self.episode_done = false;
+        self.reset(logic);
+    }
+
     /// `Game::step`: [`Engine::advance`], then the automatic reset at the end of an episode.
     pub fn step<L: GameLogic + ?Sized>(&mut self, logic: &mut L, action: i32) {
         self.advance(logic, action);

@@ -203,23 +203,8 @@ impl Env for ProcgenEnv {
     /// level seed, with the per-episode bookkeeping that procgen carries over between episodes
     /// (last move, reward timer) set to a fresh game's, so the episode depends on `seed` only.
     fn reset(&mut self, seed: u64) {
-        let level = level_seed_of(seed);
         let (eng, logic) = self.game.parts();
-        eng.current_level_seed = level;
-        eng.prev_level_seed = level;
-        // one episode left on this seed: `Game::reset` takes it instead of drawing a new one
-        eng.episodes_remaining = 1;
-        eng.last_move_action = 7;
-        eng.move_action = 0;
-        eng.special_action = 0;
-        eng.action_vx = 0.0;
-        eng.action_vy = 0.0;
-        eng.action_vrot = 0.0;
-        eng.step_rand_int = 0;
-        eng.last_reward_timer = 0;
-        eng.last_reward = -1.0;
-        eng.episode_done = false;
-        eng.reset(logic);
+        eng.reset_to_level(logic, level_seed_of(seed));
         self.seed = seed;
         self.done = false;
         self.renderer.refresh(&self.game);
