@@ -1,7 +1,8 @@
 //! Checkpoints and `hra train --resume`: a run killed with SIGKILL at random moments and resumed
 //! each time ends with the metrics.csv and eval.csv of an uninterrupted run (every column but
 //! the wall-clock ones); a damaged newest checkpoint is skipped; resuming with changed settings
-//! is refused unless `--force`; resuming a finished run says so.
+//! is refused unless `--force`, but for a new `total_steps` when the learning rate does not
+//! anneal (the run is then extended exactly); resuming a finished run says so.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -76,16 +77,18 @@ fn a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
 
     let dir = scratch("killed");
     let mut rng = 0x2545_f491_4f6c_dd1du64;
-    let mut next_delay = || {
+    // Random moments, drifting later by 2 ms a kill so that a loaded machine, whose runs start
+    // slowly, still sees the run through.
+    let mut next_delay = |kills: u64| {
         rng ^= rng << 13;
         rng ^= rng >> 7;
         rng ^= rng << 17;
-        Duration::from_millis(15 + rng % 200)
+        Duration::from_millis(15 + rng % 200 + 2 * kills)
     };
-    let mut kills = 0;
+    let mut kills: u64 = 0;
     let mut child = train(&dir).stdout(Stdio::null()).spawn().expect("spawn");
     loop {
-        std::thread::sleep(next_delay());
+        std::thread::sleep(next_delay(kills));
         if let Some(status) = child.try_wait().expect("wait") {
             assert!(status.success(), "the run failed: {status}");
             break;
@@ -94,7 +97,14 @@ fn a_run_killed_at_random_moments_resumes_to_the_uninterrupted_run() {
         child.wait().expect("reaped");
         kills += 1;
         assert!(kills < 400, "the run never finished");
-        child = if dir.join("checkpoints").exists() {
+        // A kill can land after `checkpoints/` exists but before its first file is renamed
+        // into place: resumable only once a `.ckpt` file is there.
+        let has_checkpoint = std::fs::read_dir(dir.join("checkpoints")).is_ok_and(|entries| {
+            entries
+                .flatten()
+                .any(|e| e.path().extension().is_some_and(|x| x == "ckpt"))
+        });
+        child = if has_checkpoint {
             resume(&dir).stdout(Stdio::null()).spawn().expect("spawn")
         } else {
             // Killed before the first checkpoint: nothing to resume, start again.
@@ -163,6 +173,14 @@ fn a_damaged_newest_checkpoint_is_skipped_and_changed_settings_are_refused() {
         text(&o)
     );
     assert_same_run(&whole, &dir);
+    // The resumed process made one update of 64 steps: its rate counts those, not the 2560
+    // steps since step 0 (sps × wall_s is the steps it made, with room for the final
+    // evaluation's time, which wall_s has and the update's rate has not).
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
+            .expect("json");
+    let steps = summary["sps"].as_f64().expect("sps") * summary["wall_s"].as_f64().expect("wall");
+    assert!(steps > 0.0 && steps < 640.0, "sps × wall_s = {steps}");
 
     let o = resume(&scratch("nothing")).output().expect("run");
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
@@ -199,4 +217,49 @@ fn a_non_finite_update_stops_the_run_with_exit_code_3_naming_update_and_term() {
         "no non-finite state is saved"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_new_total_steps_extends_a_finished_run_unless_the_learning_rate_anneals() {
+    let whole = scratch("whole-c");
+    let o = train(&whole).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = scratch("extended");
+    let o = hra()
+        .args(["train", CONFIG, "--set", "total_steps=1280", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let o = resume(&dir).args(["--set", STEPS]).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("total_steps 1280 -> 2560"),
+        "{}",
+        text(&o)
+    );
+    assert_same_run(&whole, &dir);
+
+    let annealed = scratch("annealed");
+    let o = hra()
+        .args(["train", CONFIG, "--set", "total_steps=128"])
+        .args(["--set", "ppo.anneal_lr=true", "--out"])
+        .arg(&annealed)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let o = resume(&annealed)
+        .args(["--set", "total_steps=256"])
+        .output()
+        .expect("run");
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.trim().lines().count() == 1 && err.contains("ppo.anneal_lr") && err.contains("--force"),
+        "{}",
+        text(&o)
+    );
+    for d in [whole, dir, annealed] {
+        let _ = std::fs::remove_dir_all(d);
+    }
 }

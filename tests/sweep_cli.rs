@@ -1,7 +1,9 @@
 //! `hra sweep`: a 2 × 2 grid of the tiny config trains into deterministic run directories with
 //! two jobs; a second sweep skips the finished runs, resumes an interrupted one and trains a
 //! removed one; `--dry-run` shows each point's status; `--emit slurm` writes an array script and
-//! manifest; `--index I` runs one point; bad sweep files exit 2 with one line.
+//! manifest; `--index I` runs one point; a larger `total_steps` extends finished runs into the
+//! runs trained that long from the start, any other change to a saved run is refused; bad sweep
+//! files exit 2 with one line.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -18,14 +20,20 @@ fn hra(args: &[&str]) -> Output {
 }
 
 fn write_sweep(dir: &Path, grid: &str) -> PathBuf {
+    write_sweep_with(dir, &["eval.episodes=2"], grid)
+}
+
+/// `dir/sweep.json` over the tiny config with fixed `sets`, its runs in `dir/runs`.
+fn write_sweep_with(dir: &Path, sets: &[&str], grid: &str) -> PathBuf {
     let runs = dir.join("runs");
     let path = dir.join("sweep.json");
     let text = format!(
         r#"{{"base": "{}/configs/tiny/multiroom-ppo.json", "out": "{}",
-            "set": ["eval.episodes=2"], "grid": {grid},
+            "set": {}, "grid": {grid},
             "slurm": {{"cpus_per_task": 1, "mem": "1G", "time": "00:10:00"}}}}"#,
         env!("CARGO_MANIFEST_DIR"),
-        runs.display()
+        runs.display(),
+        serde_json::to_string(sets).expect("sets")
     );
     std::fs::write(&path, text).expect("sweep file");
     path
@@ -193,4 +201,99 @@ fn bad_sweeps_exit_2_with_one_line() {
     assert_eq!(o.status.code(), Some(2), "{}", output_text(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--index 5"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_larger_total_steps_extends_finished_runs_exactly_and_other_changes_are_refused() {
+    // The tiny config makes 64 steps per update; evaluating every 3 updates, the 4-update run's
+    // forced evaluation after update 4 is off the 8-update run's schedule (3, 6, 8).
+    let short = ["eval.episodes=2", "eval.interval=3", "total_steps=256"];
+    let long = ["eval.episodes=2", "eval.interval=3", "total_steps=512"];
+    let grid = r#"{"seed": [1, 2]}"#;
+    let dir = scratch_dir("sweep", "extend");
+    let sweep = write_sweep_with(&dir, &short, grid);
+    let s = sweep.to_str().expect("utf-8");
+    let o = hra(&["sweep", s, "--jobs", "2"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+
+    write_sweep_with(&dir, &long, grid);
+    let o = hra(&["sweep", s, "--dry-run"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    let plan = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        plan.lines()
+            .filter(|l| l.split_whitespace().nth(1) == Some("extend"))
+            .count(),
+        2,
+        "{plan}"
+    );
+    let o = hra(&["sweep", s, "--jobs", "2"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("extend")).count(),
+        2,
+        "{out}"
+    );
+
+    let fresh_dir = scratch_dir("sweep", "extend-fresh");
+    let fresh = write_sweep_with(&fresh_dir, &long, grid);
+    let o = hra(&["sweep", fresh.to_str().expect("utf-8"), "--jobs", "2"]);
+    assert!(o.status.success(), "{}", output_text(&o));
+    for seed in ["seed=1", "seed=2"] {
+        let (a, b) = (
+            dir.join("runs").join(seed),
+            fresh_dir.join("runs").join(seed),
+        );
+        for file in ["metrics.csv", "eval.csv", "summary.json"] {
+            let read = |d: &Path| std::fs::read_to_string(d.join(file)).expect(file);
+            if file == "summary.json" {
+                let fields = |d: &Path| -> Vec<serde_json::Value> {
+                    let v: serde_json::Value = serde_json::from_str(&read(d)).expect("json");
+                    ["updates", "global_step", "episodes", "final_episode_return"]
+                        .map(|k| v[k].clone())
+                        .to_vec()
+                };
+                assert_eq!(fields(&a), fields(&b), "{seed}: {file}");
+                continue;
+            }
+            assert_eq!(
+                support::deterministic_columns(&read(&a)),
+                support::deterministic_columns(&read(&b)),
+                "{seed}: {file} of the extended run differs from the run trained to 512 steps"
+            );
+        }
+        let evals = std::fs::read_to_string(a.join("eval.csv")).expect("eval");
+        let updates: Vec<&str> = evals
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.split(',').next())
+            .collect();
+        assert_eq!(updates, ["3", "3", "6", "6", "8", "8"], "{evals}");
+    }
+
+    // Fewer steps, or any other field, is refused with one line naming it.
+    for (sets, needle) in [
+        (short.to_vec(), "total_steps"),
+        (
+            vec![
+                "eval.episodes=2",
+                "eval.interval=3",
+                "total_steps=512",
+                "ppo.learning_rate=0.01",
+            ],
+            "ppo.learning_rate",
+        ),
+    ] {
+        write_sweep_with(&dir, &sets, grid);
+        for args in [vec!["sweep", s], vec!["sweep", s, "--dry-run"]] {
+            let o = hra(&args);
+            assert_eq!(o.status.code(), Some(2), "{sets:?}: {}", output_text(&o));
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(err.trim().lines().count(), 1, "{err}");
+            assert!(err.contains(needle) && err.contains("seed=1"), "{err}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = std::fs::remove_dir_all(&fresh_dir);
 }

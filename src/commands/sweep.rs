@@ -14,7 +14,9 @@
 //! Points are the Cartesian product of `grid` in key order (keys sorted, values in file order);
 //! point `i`'s run directory is `OUT/KEY=VALUE,KEY=VALUE` (sanitised), so re-running the sweep
 //! finds its runs again: a finished run (`summary.json`) is skipped, an interrupted one (a
-//! checkpoint, no summary) is resumed with `hra train --resume`, a new one is trained. Every
+//! checkpoint, no summary) is resumed with `hra train --resume`, a run whose sweep now asks for
+//! a larger `total_steps` (and nothing else changed) is extended with `--resume --set
+//! total_steps=N`, a saved run that differs otherwise is an error, a new one is trained. Every
 //! point is resolved before anything starts, so a bad value fails the sweep at once. Runs are
 //! child processes of this binary (their output in `RUN_DIR/train.log`); `--jobs N` runs N at a
 //! time and gives each `threads = max(1, cores / N)`, so the pool never oversubscribes the cores.
@@ -98,6 +100,9 @@ struct Point {
     run_dir: PathBuf,
     /// The fixed sets, then the grid's.
     sets: Vec<String>,
+    /// The point's resolved config (base + sets), filled in when every point resolves.
+    #[serde(skip)]
+    config: Option<config::RunConfig>,
 }
 
 /// What a point needs.
@@ -107,12 +112,58 @@ enum Status {
     Done,
     /// Interrupted (a checkpoint, no summary): resumed.
     Resume,
+    /// The sweep now asks for more steps than the saved run's `total_steps` (and nothing else
+    /// changed): resumed with `--set total_steps=N`, finished or not.
+    Extend(u64),
     /// Not started: trained.
     New,
 }
 
 impl Status {
-    fn of(run_dir: &Path) -> Result<Self> {
+    /// What `point` needs, from its run directory; a saved run whose config differs from the
+    /// point's in anything but `threads` (the sweep's own) and a larger `total_steps` is an error.
+    fn of(point: &Point) -> Result<Self> {
+        let run_dir = &point.run_dir;
+        if let Some(now) = &point.config
+            && run_dir.join("config.json").exists()
+        {
+            let record = config::RunRecord::read(run_dir, "sweep")?;
+            let (saved, wanted) = (
+                serde_json::to_value(&record.run).context("serialising the saved config")?,
+                serde_json::to_value(now).context("serialising the point's config")?,
+            );
+            let changed: Vec<String> = config::differing_paths(&saved, &wanted)
+                .into_iter()
+                .filter(|path| path != "threads")
+                .collect();
+            if changed == ["total_steps"]
+                && now.total_steps > record.run.total_steps
+                && !now.ppo.anneal_lr
+            {
+                return Ok(Self::Extend(now.total_steps));
+            }
+            if changed == ["total_steps"] && now.ppo.anneal_lr {
+                return Err(InputError::new(format!(
+                    "{}: the sweep changes total_steps of a run whose learning rate anneals (ppo.anneal_lr), so it cannot be extended exactly; remove the directory to train it again",
+                    run_dir.display()
+                )));
+            }
+            if changed == ["total_steps"] {
+                return Err(InputError::new(format!(
+                    "{}: the saved run trained to total_steps = {} and the sweep asks for {}; a sweep only extends runs: raise total_steps or remove the directory",
+                    run_dir.display(),
+                    record.run.total_steps,
+                    now.total_steps
+                )));
+            }
+            if !changed.is_empty() {
+                return Err(InputError::new(format!(
+                    "{}: the saved run has other values of {} than the sweep sets now; restore the sweep's values, or remove the directory to train the point again",
+                    run_dir.display(),
+                    changed.join(", ")
+                )));
+            }
+        }
         if run_dir.join("summary.json").exists() {
             return Ok(Self::Done);
         }
@@ -132,6 +183,7 @@ impl Status {
         match self {
             Self::Done => "done",
             Self::Resume => "resume",
+            Self::Extend(_) => "extend",
             Self::New => "new",
         }
     }
@@ -196,6 +248,7 @@ fn points(file: &SweepFile, out: &Path) -> Result<Vec<Point>> {
                 index,
                 run_dir: out.join(name),
                 sets,
+                config: None,
             }
         })
         .collect())
@@ -227,12 +280,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 args.sweep.display()
             ))
         })?;
-    let points = points(&file, &out)?;
+    let mut points = points(&file, &out)?;
     // Every point resolves before anything runs.
-    for p in &points {
+    for p in &mut points {
         let value = config::load_value(&base, &p.sets)?;
         let cfg = config::from_value(value, &format!("{} point {}", base.display(), p.index))?;
-        cfg.resolve()?;
+        // What `hra train` saves is the resolved config (ids with their distribution mode).
+        p.config = Some(cfg.resolve()?.config);
     }
     if let Some(emit) = &args.emit {
         return emit_slurm(&args, &file, &points, emit);
@@ -252,7 +306,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             println!(
                 "{:>4}  {:<6}  {}  hra train {} --set {}",
                 p.index,
-                Status::of(&p.run_dir)?.name(),
+                Status::of(p)?.name(),
                 p.run_dir.display(),
                 base.display(),
                 p.sets.join(" --set ")
@@ -274,7 +328,7 @@ fn run_points(base: &Path, points: &[Point], jobs: usize, bars: bool) -> Result<
     let exe = std::env::current_exe().context("locating the hra binary")?;
     let todo: Vec<(&Point, Status)> = points
         .iter()
-        .map(|p| Ok((p, Status::of(&p.run_dir)?)))
+        .map(|p| Ok((p, Status::of(p)?)))
         .collect::<Result<_>>()?;
     let multi = MultiProgress::new();
     if !bars {
@@ -350,6 +404,10 @@ fn train_point(exe: &Path, base: &Path, p: &Point, status: Status, threads: usiz
     match status {
         Status::Resume => {
             cmd.args(["train", "--resume"]).arg(&p.run_dir);
+        }
+        Status::Extend(total_steps) => {
+            cmd.args(["train", "--resume"]).arg(&p.run_dir);
+            cmd.args(["--set", &format!("total_steps={total_steps}")]);
         }
         _ => {
             cmd.arg("train").arg(base).arg("--out").arg(&p.run_dir);

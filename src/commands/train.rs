@@ -256,18 +256,36 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         config::apply_set(&mut value, set)?;
     }
     let changed = config::differing_paths(&saved, &value);
-    if !changed.is_empty() && !force {
+    let cfg = config::from_value(value, &record_path.display().to_string())?;
+    // A new total_steps extends (or shortens) the run exactly when nothing else depends on the
+    // total: only the annealed learning rate does (docs/runs.md, "Extending a run").
+    let extends = changed == ["total_steps"] && !cfg.ppo.anneal_lr;
+    if !changed.is_empty() && !force && !extends {
+        let why = if changed == ["total_steps"] {
+            format!(
+                "--set total_steps changes the learning-rate schedule (ppo.anneal_lr is true), so \
+                 the run would not be the one trained to {} steps from the start",
+                cfg.total_steps
+            )
+        } else {
+            format!("--set changes {} of the saved run", changed.join(", "))
+        };
         return Err(InputError::new(format!(
-            "--resume {}: --set changes {} of the saved run; add --force to resume with the change",
+            "--resume {}: {why}; add --force to resume with the change",
             run_dir.display(),
-            changed.join(", ")
         )));
     }
-    let cfg = config::from_value(value, &record_path.display().to_string())?;
     let resolved = cfg.resolve()?;
     let now = resolved.record();
+    // The saved facts as this hra resolves them, but for the version and (when the run is
+    // extended) the number of updates, which total_steps sets.
     let same_resolution = ResolvedFacts {
         hra_version: record.resolved.hra_version.clone(),
+        updates: if changed.is_empty() {
+            now.resolved.updates
+        } else {
+            record.resolved.updates
+        },
         ..now.resolved.clone()
     } == record.resolved;
     if !same_resolution && !force {
@@ -295,6 +313,12 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         let json = serde_json::to_string_pretty(&now).context("config.json")?;
         write_atomic(&record_path, json.as_bytes())?;
     }
+    if extends {
+        println!(
+            "total_steps {} -> {}: the run goes on to {total} updates (the learning rate does not anneal, so this is the run trained to {} from the start)",
+            record.run.total_steps, resolved.config.total_steps, resolved.config.total_steps
+        );
+    }
     println!(
         "resuming {} from {} (update {} of {total})",
         run_dir.display(),
@@ -305,8 +329,11 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
     keep_rows(&run_dir.join("metrics.csv"), |update| {
         update <= checkpoint.state.update
     })?;
+    // The evaluation forced after the saved run's last update is off the schedule of a longer
+    // run: an extended run drops it, as the run trained to the new total never made it.
+    let interval = resolved.config.eval.interval;
     keep_rows(&run_dir.join("eval.csv"), |update| {
-        update <= checkpoint.state.update
+        update <= checkpoint.state.update && (interval == 0 || update % interval == 0)
     })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(resolved.config.threads)
@@ -494,7 +521,8 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
         "final_episode_return": last.episode_return,
         "final_episode_length": last.episode_length,
         "wall_s": wall,
-        "sps": last.global_step as f64 / wall.max(1e-9),
+        // This process's: a resumed run's rate counts the steps since it resumed.
+        "sps": last.sps,
         "time_s": {
             "env": times.env_s,
             "inference": times.inference_s,

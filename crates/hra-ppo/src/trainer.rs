@@ -173,7 +173,8 @@ pub struct UpdateMetrics {
     pub update: usize,
     /// Environment steps so far (all envs).
     pub global_step: u64,
-    /// Steps per second since the start of training (wall clock).
+    /// Steps per second of this process's training (wall clock): the steps taken since it
+    /// started, or since it resumed from a checkpoint, over the time since then.
     pub sps: f64,
     /// Episodes finished so far.
     pub episodes: u64,
@@ -348,7 +349,9 @@ pub struct Trainer {
     global_step: u64,
     episodes: u64,
     recent: VecDeque<EpisodeStats>,
+    /// When this process started (or resumed) training, and the step count it started from.
     started: Instant,
+    started_at_step: u64,
 }
 
 /// Runs the plain-device policy on a batch of u8 observations; returns `(logits [B·A], values [B·H])`.
@@ -522,6 +525,7 @@ impl Trainer {
             episodes: 0,
             recent: VecDeque::new(),
             started: Instant::now(),
+            started_at_step: 0,
             cfg,
         })
     }
@@ -616,6 +620,8 @@ impl Trainer {
         }
         t.update = s.update;
         t.global_step = s.global_step;
+        t.started = Instant::now();
+        t.started_at_step = s.global_step;
         t.episodes = s.episodes;
         t.rng.set_word_pos(u128::from(s.rng_word_pos));
         match (t.scaler.as_mut(), &s.scaler) {
@@ -925,7 +931,8 @@ impl Trainer {
         Ok(UpdateMetrics {
             update: self.update,
             global_step: self.global_step,
-            sps: self.global_step as f64 / self.started.elapsed().as_secs_f64().max(1e-9),
+            sps: (self.global_step - self.started_at_step) as f64
+                / self.started.elapsed().as_secs_f64().max(1e-9),
             episodes: self.episodes,
             episode_return: ret_mean,
             episode_length: len_mean,
