@@ -3,21 +3,27 @@
 
 For each run directory (written by `hra train`), reads the last `train` and `test` rows of
 `eval.csv` (the `--metric` column, `return_mean` by default, e.g. `crafter_score` for Crafter, and
-success_rate) and groups runs by `algo/advantage.mode` (plus any
+success_rate; with `--update N` the rows of update N instead) and groups runs by
+`algo/advantage.mode` (plus any
 `--label-with` config fields, as `hra report` does). Prints per group: runs, mean ± std over runs
 of the final train return, test return, the train − test gap and test success rate.
 
 Usage: python3 tools/results/train_test_table.py RUN_DIR... [--label-with advantage.gammas]
-           [--metric crafter_score]
+           [--metric crafter_score] [--update 16]
 """
 import argparse, csv, json, os, statistics
 
 
-def last_rows(run):
+def last_rows(run, update=None):
+    """The last train and test rows of the run's eval.csv (of `update` if given)."""
     rows = {}
     with open(os.path.join(run, 'eval.csv')) as f:
         for r in csv.DictReader(f):
-            rows[r['split']] = r
+            if update is None or int(r['update']) == update:
+                rows[r['split']] = r
+    if set(rows) != {'train', 'test'}:
+        raise SystemExit(f"{run}: eval.csv has no train and test rows"
+                         + (f" at update {update}" if update is not None else ""))
     return rows
 
 
@@ -41,12 +47,13 @@ def main():
     p.add_argument('runs', nargs='+')
     p.add_argument('--label-with', action='append', default=[])
     p.add_argument('--metric', default='return_mean', help='an eval.csv column')
+    p.add_argument('--update', type=int, help="that update's evaluation instead of the last")
     a = p.parse_args()
     groups = {}
     for run in a.runs:
         if not os.path.exists(os.path.join(run, 'eval.csv')):
             continue
-        rows = last_rows(run)
+        rows = last_rows(run, a.update)
         g = groups.setdefault(label(run, a.label_with), {'train': [], 'test': [], 'gap': [], 'success': []})
         tr, te = float(rows['train'][a.metric]), float(rows['test'][a.metric])
         g['train'].append(tr); g['test'].append(te); g['gap'].append(tr - te)
