@@ -6,11 +6,12 @@ more episodes on each run's newest checkpoint (`hra eval RUN --levels test --epi
 `--jobs` at a time), groups the runs by `algo/advantage.mode` as `hra report` does, and writes
 `{"tasks": [ENV], "scores": {label: [[score], ...]}, "reps": R}` with score = the `--metric`
 field of hra eval's JSON times `--scale` (e.g. `crafter_score_percent` × 0.01). It also keeps
-every run's hra eval JSON next to the score file (`OUT.evals.json`).
+every run's hra eval JSON next to the score file (`OUT.evals.json`); `--evals FILE` reads such a
+file instead of evaluating again (another metric of the same evaluations).
 
 Usage: python3 tools/results/scores_from_eval.py RUN_DIR... --out scores.json
            [--episodes 128] [--metric return_mean] [--scale 1] [--seed 0] [--jobs 2]
-           [--hra target/release/hra]
+           [--hra target/release/hra] [--evals OTHER.evals.json]
 """
 import argparse, json, os, subprocess
 from concurrent.futures import ThreadPoolExecutor
@@ -32,6 +33,7 @@ def main():
     p.add_argument('--jobs', type=int, default=2)
     p.add_argument('--hra', default='target/release/hra')
     p.add_argument('--reps', type=int, default=50000)
+    p.add_argument('--evals', help='an earlier OUT.evals.json of the same runs: no new evaluation')
     a = p.parse_args()
 
     def evaluate(run):
@@ -42,8 +44,15 @@ def main():
             raise SystemExit(f"{run}: hra eval failed: {out.stderr.strip()}")
         return json.loads(out.stdout)
 
-    with ThreadPoolExecutor(a.jobs) as pool:
-        evals = list(pool.map(evaluate, a.runs))
+    if a.evals:
+        by_run = {e['run_dir']: e for e in json.load(open(a.evals))}
+        missing = [r for r in a.runs if r not in by_run]
+        if missing:
+            raise SystemExit(f"{a.evals}: no evaluation of {missing[0]}; evaluate it (drop --evals)")
+        evals = [by_run[r] for r in a.runs]
+    else:
+        with ThreadPoolExecutor(a.jobs) as pool:
+            evals = list(pool.map(evaluate, a.runs))
     tasks = sorted({e['env'] for e in evals})
     if len(tasks) != 1:
         raise SystemExit(f"the runs are on {len(tasks)} environments ({', '.join(tasks)}): "
@@ -55,8 +64,9 @@ def main():
         scores.setdefault(label(run), []).append([e[a.metric] * a.scale])
     with open(a.out, 'w') as f:
         json.dump({'tasks': tasks, 'scores': scores, 'reps': a.reps}, f, indent=1)
-    with open(a.out.removesuffix('.json') + '.evals.json', 'w') as f:
-        json.dump(evals, f, indent=1)
+    if not a.evals:
+        with open(a.out.removesuffix('.json') + '.evals.json', 'w') as f:
+            json.dump(evals, f, indent=1)
     for name, xs in scores.items():
         print(f"{name}: {len(xs)} runs, {a.metric} × {a.scale}: "
               + ", ".join(f"{x[0]:.4f}" for x in xs))
