@@ -277,8 +277,8 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
     }
     let resolved = cfg.resolve()?;
     let now = resolved.record();
-    // The saved facts as this hra resolves them, but for the version and (when the run is
-    // extended) the number of updates, which total_steps sets.
+    // The saved facts as this hra resolves them, but for the version and (when --set changed the
+    // config, e.g. extended the run) the number of updates, which total_steps sets.
     let same_resolution = ResolvedFacts {
         hra_version: record.resolved.hra_version.clone(),
         updates: if changed.is_empty() {
@@ -329,11 +329,12 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
     keep_rows(&run_dir.join("metrics.csv"), |update| {
         update <= checkpoint.state.update
     })?;
-    // The evaluation forced after the saved run's last update is off the schedule of a longer
-    // run: an extended run drops it, as the run trained to the new total never made it.
-    let interval = resolved.config.eval.interval;
+    // An evaluation at the checkpoint's update off the `eval.interval` schedule is the one forced
+    // after the saved run's last update: an extended run drops it, as the run trained to the new
+    // total never made it. Earlier rows are kept whatever the schedule says now.
+    let (at, interval) = (checkpoint.state.update, resolved.config.eval.interval);
     keep_rows(&run_dir.join("eval.csv"), |update| {
-        update <= checkpoint.state.update && (interval == 0 || update % interval == 0)
+        update < at || (update == at && interval > 0 && update % interval == 0)
     })?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(resolved.config.threads)
