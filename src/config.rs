@@ -221,6 +221,14 @@ pub fn apply_set(root: &mut Value, set: &str) -> Result<()> {
     Ok(())
 }
 
+/// Whether a run whose config changed only at `changed` (dotted paths, from
+/// [`differing_paths`]) goes on into exactly the run `now` trains from the start: only
+/// `total_steps` changed and nothing else depends on it, i.e. the learning rate does not anneal
+/// (docs/runs.md, "Extending a run").
+pub fn extends_exactly(changed: &[String], now: &RunConfig) -> bool {
+    changed == ["total_steps"] && !now.ppo.anneal_lr
+}
+
 /// The dotted paths at which two config values differ (leaves only), e.g. `ppo.learning_rate`.
 pub fn differing_paths(a: &Value, b: &Value) -> Vec<String> {
     fn walk(a: &Value, b: &Value, at: &str, out: &mut Vec<String>) {

@@ -100,9 +100,6 @@ struct Point {
     run_dir: PathBuf,
     /// The fixed sets, then the grid's.
     sets: Vec<String>,
-    /// The point's resolved config (base + sets), filled in when every point resolves.
-    #[serde(skip)]
-    config: Option<config::RunConfig>,
 }
 
 /// What a point needs.
@@ -120,40 +117,34 @@ enum Status {
 }
 
 impl Status {
-    /// What `point` needs, from its run directory; a saved run whose config differs from the
-    /// point's in anything but `threads` (the sweep's own) and a larger `total_steps` is an error.
-    fn of(point: &Point) -> Result<Self> {
-        let run_dir = &point.run_dir;
-        if let Some(now) = &point.config
-            && run_dir.join("config.json").exists()
-        {
+    /// What the point whose run directory is `run_dir` needs, `wanted` being its resolved
+    /// config; a saved run that differs from it in anything but `threads` (the sweep's own) and
+    /// a total_steps it can be extended to exactly is an error.
+    fn of(run_dir: &Path, wanted: &config::RunConfig) -> Result<Self> {
+        if run_dir.join("config.json").exists() {
             let record = config::RunRecord::read(run_dir, "sweep")?;
-            let (saved, wanted) = (
-                serde_json::to_value(&record.run).context("serialising the saved config")?,
-                serde_json::to_value(now).context("serialising the point's config")?,
-            );
-            let changed: Vec<String> = config::differing_paths(&saved, &wanted)
-                .into_iter()
-                .filter(|path| path != "threads")
-                .collect();
-            if changed == ["total_steps"]
-                && now.total_steps > record.run.total_steps
-                && !now.ppo.anneal_lr
-            {
-                return Ok(Self::Extend(now.total_steps));
-            }
-            if changed == ["total_steps"] && now.ppo.anneal_lr {
-                return Err(InputError::new(format!(
-                    "{}: the sweep changes total_steps of a run whose learning rate anneals (ppo.anneal_lr), so it cannot be extended exactly; remove the directory to train it again",
-                    run_dir.display()
-                )));
+            let changed: Vec<String> = config::differing_paths(
+                &serde_json::to_value(&record.run).context("serialising the saved config")?,
+                &serde_json::to_value(wanted).context("serialising the point's config")?,
+            )
+            .into_iter()
+            .filter(|path| path != "threads")
+            .collect();
+            let (saved_steps, steps) = (record.run.total_steps, wanted.total_steps);
+            if config::extends_exactly(&changed, wanted) && steps > saved_steps {
+                return Ok(Self::Extend(steps));
             }
             if changed == ["total_steps"] {
+                let why = if steps < saved_steps {
+                    format!(
+                        "the saved run trained to total_steps = {saved_steps} and the sweep asks for {steps}; a sweep only extends runs: raise total_steps"
+                    )
+                } else {
+                    "the sweep changes total_steps of a run whose learning rate anneals (ppo.anneal_lr), so it cannot be extended exactly".into()
+                };
                 return Err(InputError::new(format!(
-                    "{}: the saved run trained to total_steps = {} and the sweep asks for {}; a sweep only extends runs: raise total_steps or remove the directory",
-                    run_dir.display(),
-                    record.run.total_steps,
-                    now.total_steps
+                    "{}: {why}, or remove the directory to train it again",
+                    run_dir.display()
                 )));
             }
             if !changed.is_empty() {
@@ -248,7 +239,6 @@ fn points(file: &SweepFile, out: &Path) -> Result<Vec<Point>> {
                 index,
                 run_dir: out.join(name),
                 sets,
-                config: None,
             }
         })
         .collect())
@@ -280,19 +270,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 args.sweep.display()
             ))
         })?;
-    let mut points = points(&file, &out)?;
-    // Every point resolves before anything runs.
-    for p in &mut points {
-        let value = config::load_value(&base, &p.sets)?;
-        let cfg = config::from_value(value, &format!("{} point {}", base.display(), p.index))?;
-        // What `hra train` saves is the resolved config (ids with their distribution mode).
-        p.config = Some(cfg.resolve()?.config);
-    }
+    let points = points(&file, &out)?;
+    // Every point resolves before anything runs. What `hra train` saves, and a saved run is
+    // compared with, is the resolved config (ids with their distribution mode).
+    let planned: Vec<(&Point, config::RunConfig)> = points
+        .iter()
+        .map(|p| {
+            let value = config::load_value(&base, &p.sets)?;
+            let cfg = config::from_value(value, &format!("{} point {}", base.display(), p.index))?;
+            Ok((p, cfg.resolve()?.config))
+        })
+        .collect::<Result<_>>()?;
     if let Some(emit) = &args.emit {
         return emit_slurm(&args, &file, &points, emit);
     }
     if let Some(i) = args.index {
-        let p = points.get(i).ok_or_else(|| {
+        let p = planned.get(i).ok_or_else(|| {
             InputError::new(format!(
                 "--index {i}: the sweep has {} points (0..{})",
                 points.len(),
@@ -302,11 +295,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return run_points(&base, std::slice::from_ref(p), 1, false);
     }
     if args.dry_run {
-        for p in &points {
+        for (p, wanted) in &planned {
             println!(
                 "{:>4}  {:<6}  {}  hra train {} --set {}",
                 p.index,
-                Status::of(p)?.name(),
+                Status::of(&p.run_dir, wanted)?.name(),
                 p.run_dir.display(),
                 base.display(),
                 p.sets.join(" --set ")
@@ -318,17 +311,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return Err(InputError::new("--jobs 0: run at least one job at a time"));
     }
     // Progress bars on a terminal; one line per finished run otherwise (logs, CI).
-    run_points(&base, &points, args.jobs, std::io::stderr().is_terminal())
+    run_points(&base, &planned, args.jobs, std::io::stderr().is_terminal())
 }
 
-/// Trains (or resumes, or skips) `points`, `jobs` at a time.
-fn run_points(base: &Path, points: &[Point], jobs: usize, bars: bool) -> Result<ExitCode> {
+/// Trains, resumes, extends or skips each point (with its resolved config), `jobs` at a time.
+fn run_points(
+    base: &Path,
+    points: &[(&Point, config::RunConfig)],
+    jobs: usize,
+    bars: bool,
+) -> Result<ExitCode> {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let threads = (cores / jobs).max(1);
     let exe = std::env::current_exe().context("locating the hra binary")?;
     let todo: Vec<(&Point, Status)> = points
         .iter()
-        .map(|p| Ok((p, Status::of(p)?)))
+        .map(|(p, wanted)| Ok((*p, Status::of(&p.run_dir, wanted)?)))
         .collect::<Result<_>>()?;
     let multi = MultiProgress::new();
     if !bars {

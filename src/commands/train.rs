@@ -257,9 +257,7 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
     }
     let changed = config::differing_paths(&saved, &value);
     let cfg = config::from_value(value, &record_path.display().to_string())?;
-    // A new total_steps extends (or shortens) the run exactly when nothing else depends on the
-    // total: only the annealed learning rate does (docs/runs.md, "Extending a run").
-    let extends = changed == ["total_steps"] && !cfg.ppo.anneal_lr;
+    let extends = config::extends_exactly(&changed, &cfg);
     if !changed.is_empty() && !force && !extends {
         let why = if changed == ["total_steps"] {
             format!(

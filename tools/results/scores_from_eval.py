@@ -13,13 +13,10 @@ Usage: python3 tools/results/scores_from_eval.py RUN_DIR... --out scores.json
            [--episodes 128] [--metric return_mean] [--scale 1] [--seed 0] [--jobs 2]
            [--hra target/release/hra] [--evals OTHER.evals.json]
 """
-import argparse, json, os, subprocess
+import argparse, json, subprocess
 from concurrent.futures import ThreadPoolExecutor
 
-
-def label(run):
-    cfg = json.load(open(os.path.join(run, 'config.json')))['run']
-    return f"{cfg['algo']}/{cfg['advantage']['mode']}"
+from train_test_table import label  # the `algo/advantage.mode` label hra report groups by
 
 
 def main():
@@ -61,7 +58,7 @@ def main():
     for run, e in zip(a.runs, evals):
         if e.get(a.metric) is None:
             raise SystemExit(f"{run}: hra eval's JSON has no number `{a.metric}`")
-        scores.setdefault(label(run), []).append([e[a.metric] * a.scale])
+        scores.setdefault(label(run, []), []).append([e[a.metric] * a.scale])
     with open(a.out, 'w') as f:
         json.dump({'tasks': tasks, 'scores': scores, 'reps': a.reps}, f, indent=1)
     if not a.evals:
