@@ -180,7 +180,7 @@ impl GameLogic for Chaser {
         a.vy = (sign(a.vy) * f64::from(maxspeed)) as f32;
     }
 
-    fn is_blocked(&self, eng: &Engine, _src: usize, target: i32, _is_horizontal: bool) -> bool {
+    fn is_blocked(&mut self, eng: &Engine, _src: usize, target: i32, _is_horizontal: bool) -> bool {
         target == MAZE_WALL || target == WALL_OBJ || target == eng.out_of_bounds_object
     }
 

@@ -1,8 +1,6 @@
 //! CoinRun (`games/coinrun.cpp`): a side-scrolling platformer; run and jump to the coin at the
 //! right end past pits of lava, saws and walking enemies.
 
-use std::cell::Cell;
-
 use super::DistributionMode;
 use super::engine::{
     AGENT, Asset, Engine, GameLogic, PLATFORM_BACKGROUNDS, PLAYER, TRAIL, WALL_OBJ,
@@ -181,8 +179,8 @@ pub(crate) struct CoinRun {
     pub wall_theme: i32,
     has_support: bool,
     facing_right: bool,
-    /// Set by the crate test inside the collision code (`is_blocked_ents`, a `&self` hook).
-    is_on_crate: Cell<bool>,
+    /// Set by the crate test inside the collision code (`is_blocked_ents`).
+    is_on_crate: bool,
     gravity: f32,
     air_control: f32,
     max_jump: f32,
@@ -450,7 +448,7 @@ impl GameLogic for CoinRun {
     }
 
     fn is_blocked_ents(
-        &self,
+        &mut self,
         eng: &Engine,
         src: usize,
         target: usize,
@@ -463,13 +461,13 @@ impl GameLogic for CoinRun {
             if a.vy >= 0.0 || eng.action_vy < 0.0 || self.last_agent_y < t.y + t.ry + a.ry {
                 return false;
             }
-            self.is_on_crate.set(true);
+            self.is_on_crate = true;
             return true;
         }
         self.is_blocked(eng, src, t.kind, is_horizontal)
     }
 
-    fn is_blocked(&self, eng: &Engine, src: usize, target: i32, _is_horizontal: bool) -> bool {
+    fn is_blocked(&mut self, eng: &Engine, src: usize, target: i32, _is_horizontal: bool) -> bool {
         target == WALL_OBJ
             || target == eng.out_of_bounds_object
             || (eng.entities[src].kind == PLAYER && is_wall(target))
@@ -502,7 +500,7 @@ impl GameLogic for CoinRun {
         agent.x = 1.0 + agent.rx;
         agent.y = 1.0 + agent.ry;
         self.last_agent_y = agent.y;
-        self.is_on_crate.set(false);
+        self.is_on_crate = false;
 
         Self::init_floor_and_walls(eng);
         self.generate_coin_to_the_right(eng);
@@ -527,11 +525,10 @@ impl GameLogic for CoinRun {
         let below_y = (y - (ry + 0.01)) as f32;
         let below_1 = eng.get_obj_from_floats((x - (rx - 0.01)) as f32, below_y);
         let below_2 = eng.get_obj_from_floats((x + (rx - 0.01)) as f32, below_y);
-        self.has_support = (self.is_on_crate.get()
-            || self.can_support(eng, below_1)
-            || self.can_support(eng, below_2))
-            && a.vy == 0.0;
-        self.is_on_crate.set(false);
+        self.has_support =
+            (self.is_on_crate || self.can_support(eng, below_1) || self.can_support(eng, below_2))
+                && a.vy == 0.0;
+        self.is_on_crate = false;
         if eng.action_vy == 1.0 && !self.has_support {
             eng.action_vy = 0.0;
         }

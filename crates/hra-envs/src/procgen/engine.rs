@@ -302,11 +302,14 @@ pub(crate) trait GameLogic {
     fn update_agent_velocity(&mut self, eng: &mut Engine) {
         eng.basic_update_agent_velocity(self.agent_acceleration_scale());
     }
-    fn is_blocked(&self, eng: &Engine, _src: usize, target: i32, _is_horizontal: bool) -> bool {
+    /// Whether grid id `target` blocks entity `src` (`is_blocked`). Takes `&mut self` because
+    /// some games record state while testing (coinrun's `is_on_crate`).
+    fn is_blocked(&mut self, eng: &Engine, _src: usize, target: i32, _is_horizontal: bool) -> bool {
         target == WALL_OBJ || target == eng.out_of_bounds_object
     }
+    /// Whether entity `target` blocks entity `src` (`is_blocked_ents`).
     fn is_blocked_ents(
-        &self,
+        &mut self,
         eng: &Engine,
         src: usize,
         target: usize,
@@ -330,6 +333,12 @@ pub(crate) trait GameLogic {
     fn handle_collision(&mut self, _eng: &mut Engine, _src: usize, _target: usize) {}
     fn agent_acceleration_scale(&self) -> f32 {
         1.0
+    }
+    /// The world point at the view's centre and the visibility (world units across) when the
+    /// view follows the agent (`choose_center`; some games also set `visibility` there).
+    fn choose_center(&self, eng: &Engine) -> (f32, f32, f32) {
+        let a = &eng.entities[AGENT];
+        (a.x, a.y, eng.visibility)
     }
 }
 
@@ -640,16 +649,100 @@ impl Engine {
         h: f32,
         check: bool,
     ) -> usize {
-        let mut e = Entity::new(0.0, 0.0, 0.0, 0.0, r, r, kind);
+        self.spawn_entity_rxy(r, r, kind, x, y, w, h, check)
+    }
+
+    /// `add_entity`: a new entity at a given place; returns its index.
+    pub fn add_entity(&mut self, x: f32, y: f32, vx: f32, vy: f32, r: f32, kind: i32) -> usize {
+        self.add_entity_rxy(x, y, vx, vy, r, r, kind)
+    }
+
+    /// `add_entity_rxy`: [`Engine::add_entity`] with separate half extents.
+    #[allow(clippy::too_many_arguments)]
+    pub fn add_entity_rxy(
+        &mut self,
+        x: f32,
+        y: f32,
+        vx: f32,
+        vy: f32,
+        rx: f32,
+        ry: f32,
+        kind: i32,
+    ) -> usize {
+        self.entities.push(Entity::new(x, y, vx, vy, rx, ry, kind));
+        self.entities.len() - 1
+    }
+
+    /// `spawn_entity_rxy`: [`Engine::spawn_entity`] with separate half extents.
+    #[allow(clippy::too_many_arguments)]
+    pub fn spawn_entity_rxy(
+        &mut self,
+        rx: f32,
+        ry: f32,
+        kind: i32,
+        x: f32,
+        y: f32,
+        w: f32,
+        h: f32,
+        check: bool,
+    ) -> usize {
+        let mut e = Entity::new(0.0, 0.0, 0.0, 0.0, rx, ry, kind);
         self.reposition(&mut e, x, y, w, h, check);
         self.entities.push(e);
         self.entities.len() - 1
     }
 
-    /// `add_entity`: a new entity at a given place; returns its index.
-    pub fn add_entity(&mut self, x: f32, y: f32, vx: f32, vy: f32, r: f32, kind: i32) -> usize {
-        self.entities.push(Entity::new(x, y, vx, vy, r, r, kind));
-        self.entities.len() - 1
+    /// `spawn_entities`: `n` entities of radius `r` inside the box, each clear of the others.
+    #[allow(clippy::too_many_arguments)]
+    pub fn spawn_entities(&mut self, n: i32, r: f32, kind: i32, x: f32, y: f32, w: f32, h: f32) {
+        for _ in 0..n {
+            self.spawn_entity(r, kind, x, y, w, h, true);
+        }
+    }
+
+    /// `spawn_entity_at_idx`: a new entity of radius `r` at the centre of grid cell `idx`.
+    pub fn spawn_entity_at_idx(&mut self, idx: i32, r: f32, kind: i32) -> usize {
+        // `(idx % w) + .5` is a double sum, exact in f32 for any grid index
+        let x = (idx % self.main_width) as f32 + 0.5;
+        let y = (idx / self.main_width) as f32 + 0.5;
+        self.add_entity(x, y, 0.0, 0.0, r, kind)
+    }
+
+    /// `spawn_child`: a new entity of radius `r` at `src`'s centre, moving with it if `match_vel`.
+    pub fn spawn_child(&mut self, src: usize, kind: i32, r: f32, match_vel: bool) -> usize {
+        let s = &self.entities[src];
+        let (vx, vy) = if match_vel { (s.vx, s.vy) } else { (0.0, 0.0) };
+        let (x, y) = (s.x, s.y);
+        self.add_entity(x, y, vx, vy, r, kind)
+    }
+
+    /// `agent_has_collision`: whether any entity touches the agent.
+    pub fn agent_has_collision(&self) -> bool {
+        self.entities.iter().any(|e| self.has_agent_collision_of(e))
+    }
+
+    /// `reposition_agent`: random agent positions in the world until it touches no entity, at
+    /// most 100 tries.
+    pub fn reposition_agent(&mut self) {
+        let mut count = 0;
+        loop {
+            let (w, h) = (self.main_width as f32, self.main_height as f32);
+            let (rx, ry) = (self.entities[AGENT].rx, self.entities[AGENT].ry);
+            let x = self.rand_gen.rand01() * (w - 2.0 * rx) + rx;
+            let y = self.rand_gen.rand01() * (h - 2.0 * ry) + ry;
+            let a = self.agent();
+            a.x = x;
+            a.y = y;
+            count += 1;
+            if !(self.agent_has_collision() && count < 100) {
+                break;
+            }
+        }
+    }
+
+    /// `find_entity_index`: the last entity of `kind`, if any.
+    pub fn find_entity_index(&self, kind: i32) -> Option<usize> {
+        self.entities.iter().rposition(|e| e.kind == kind)
     }
 
     fn erase_if_needed(&mut self) {
@@ -716,6 +809,24 @@ impl Engine {
         } else {
             e.rx = e.ry * ar;
         }
+    }
+
+    /// `fit_aspect_ratio`: shrinks the shorter side so the box has the sprite's aspect ratio.
+    pub fn fit_aspect_ratio<L: GameLogic + ?Sized>(&mut self, logic: &L, idx: usize) {
+        let e = &self.entities[idx];
+        let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
+        let e = &mut self.entities[idx];
+        if ar > 1.0 {
+            e.ry = e.rx / ar;
+        } else {
+            e.rx = e.ry * ar;
+        }
+    }
+
+    /// `choose_step_random_theme`: the theme `step_rand_int % num_themes` (no new draw).
+    pub fn choose_step_random_theme<L: GameLogic + ?Sized>(&mut self, logic: &L, idx: usize) {
+        let n = Self::num_themes(logic, self.entities[idx].image_type);
+        self.entities[idx].image_theme = self.step_rand_int % n;
     }
 
     /// `choose_random_theme`: one `randn(num_themes)` draw.
@@ -811,7 +922,7 @@ impl Engine {
             a.vrot += MIXRATEROT * MAXVTHETA * avrot;
         }
 
-        self.step_entities(&*logic);
+        self.step_entities(logic);
 
         for i in (0..self.entities.len()).rev() {
             if self.has_agent_collision_of(&self.entities[i]) {
@@ -841,7 +952,7 @@ impl Engine {
     }
 
     /// `step_entities`: moves every entity, last first (smart-stepping ones with collisions).
-    pub fn step_entities<L: GameLogic + ?Sized>(&mut self, logic: &L) {
+    pub fn step_entities<L: GameLogic + ?Sized>(&mut self, logic: &mut L) {
         for i in (0..self.entities.len()).rev() {
             if self.entities[i].smart_step {
                 self.basic_step_object(logic, i);
@@ -868,7 +979,7 @@ impl Engine {
 
     /// `basic_step_object`: moves a smart-stepping entity by its velocity in sub-steps, stopping
     /// at blocking cells and entities, and scales the velocity by the unblocked fraction.
-    fn basic_step_object<L: GameLogic + ?Sized>(&mut self, logic: &L, idx: usize) {
+    fn basic_step_object<L: GameLogic + ?Sized>(&mut self, logic: &mut L, idx: usize) {
         if self.entities[idx].will_erase {
             return;
         }
@@ -931,7 +1042,7 @@ impl Engine {
     /// (pushing the mover back out) and reflection. Returns whether the move was blocked.
     fn sub_step<L: GameLogic + ?Sized>(
         &mut self,
-        logic: &L,
+        logic: &mut L,
         oi: usize,
         vx: f32,
         vy: f32,
@@ -1051,7 +1162,7 @@ impl Engine {
     /// zeroes its velocity on that axis.
     fn push_obj<L: GameLogic + ?Sized>(
         &mut self,
-        logic: &L,
+        logic: &mut L,
         src: usize,
         target: usize,
         is_horizontal: bool,

@@ -76,7 +76,7 @@ impl GameLogic for Heist {
     }
 
     fn is_blocked_ents(
-        &self,
+        &mut self,
         eng: &Engine,
         src: usize,
         target: usize,

@@ -249,7 +249,7 @@ impl GameLogic for Leaper {
         let mut i = 0;
         while (i as f32) < warmup {
             self.spawn_entities(eng);
-            eng.step_entities(&*self);
+            eng.step_entities(self);
             i += 1;
         }
 

@@ -141,7 +141,7 @@ impl GameLogic for Miner {
         }
     }
 
-    fn is_blocked(&self, eng: &Engine, src: usize, target: i32, _is_horizontal: bool) -> bool {
+    fn is_blocked(&mut self, eng: &Engine, src: usize, target: i32, _is_horizontal: bool) -> bool {
         if target == super::engine::WALL_OBJ || target == eng.out_of_bounds_object {
             return true;
         }

@@ -441,6 +441,19 @@ impl ProcgenGame {
         Ok(game)
     }
 
+    /// The game's rules, read-only (for drawing).
+    fn logic(&self) -> &dyn GameLogic {
+        match &self.logic {
+            Logic::Maze(g) => g,
+            Logic::Heist(g) => g,
+            Logic::BigFish(g) => g,
+            Logic::Miner(g) => g,
+            Logic::Chaser(g) => g,
+            Logic::CoinRun(g) => g,
+            Logic::Leaper(g) => g,
+        }
+    }
+
     fn parts(&mut self) -> (&mut Engine, &mut dyn GameLogic) {
         let logic: &mut dyn GameLogic = match &mut self.logic {
             Logic::Maze(g) => g,

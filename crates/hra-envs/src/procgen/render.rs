@@ -82,10 +82,10 @@ impl View {
         let mut center_x = w * 0.5;
         let mut center_y = h * 0.5;
         let visibility = if eng.center_agent {
-            let a = game.agent();
-            center_x = a.x;
-            center_y = a.y;
-            eng.visibility
+            let (cx, cy, visibility) = game.logic().choose_center(eng);
+            center_x = cx;
+            center_y = cy;
+            visibility
         } else {
             w.max(h)
         };
