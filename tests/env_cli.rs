@@ -194,7 +194,7 @@ fn procgen_traces() -> Vec<PathBuf> {
     let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
         .expect("the procgen traces live in crates/hra-envs/tests/data/procgen")
         .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
         .collect();
     v.sort();
     v
@@ -203,7 +203,13 @@ fn procgen_traces() -> Vec<PathBuf> {
 #[test]
 fn replay_of_every_procgen_trace_has_zero_mismatches() {
     let files = procgen_traces();
-    assert_eq!(files.len(), 31, "every shared trace of the 7 games");
+    // five per game (easy L0, L1, L2, L1000x50, hard L0) and coinrun's two levels with enemies
+    let expected = 5 * hra_envs::procgen::GameId::ALL.len() + 2;
+    assert_eq!(
+        files.len(),
+        expected,
+        "every shared trace of the ported games"
+    );
     let text = replay_all(&files);
     for (line, file) in text.lines().zip(&files) {
         let game = file.file_name().unwrap().to_string_lossy();
@@ -218,10 +224,10 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
     let files = procgen_traces();
     let maze = files
         .iter()
-        .find(|p| p.ends_with("maze-easy-L0x1.json"))
+        .find(|p| p.ends_with("maze-easy-L0x1.json.gz"))
         .unwrap();
     let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(maze).unwrap()).unwrap();
+        serde_json::from_str(&hra_envs::procgen::read_trace_file(maze).unwrap()).unwrap();
     doc["steps"][3]["step_rand_int"] = serde_json::json!(-1);
     let bad = temp_file("procgen-mismatch.json", &doc.to_string());
     let out = hra(&["env", "replay", bad.to_str().unwrap()]);

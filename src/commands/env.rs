@@ -67,9 +67,9 @@ fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
     let mut first_failure = None;
     for path in &args.traces {
         let p = path.display();
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = procgen::read_trace_file(path).map_err(|e| {
             InputError::new(format!(
-                "cannot read trace {p}: {e}; pass an existing trace JSON file"
+                "cannot read trace {p}: {e}; pass an existing trace file (JSON, or gzip-compressed JSON ending in .gz)"
             ))
         })?;
         // Procgen's traces name their game; MiniGrid's do not. The probe skips everything else

@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use hra_envs::procgen::rng::{Mt19937, RandGen};
 use hra_envs::procgen::seeding::LevelSeeder;
 use hra_envs::procgen::{
-    DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, ProcgenOptions, replay_trace,
-    replay_trace_as,
+    DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, ProcgenOptions,
+    read_trace_file, replay_trace, replay_trace_as,
 };
 
 fn data_dir() -> PathBuf {
@@ -20,7 +20,7 @@ fn traces_of(game: GameId) -> Vec<PathBuf> {
         .map(|e| e.unwrap().path())
         .filter(|p| {
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            name.starts_with(&format!("{}-", game.name())) && name.ends_with(".json")
+            name.starts_with(&format!("{}-", game.name())) && name.ends_with(".json.gz")
         })
         .collect();
     out.sort();
@@ -28,7 +28,7 @@ fn traces_of(game: GameId) -> Vec<PathBuf> {
 }
 
 fn read(path: &PathBuf) -> String {
-    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    read_trace_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// Replays every trace of `game`; prints the first mismatches of a failing one.
@@ -36,6 +36,14 @@ fn check_game(game: GameId) {
     let files = traces_of(game);
     assert!(!files.is_empty(), "no {game} traces in tests/data/procgen");
     let mut failed = Vec::new();
+    for mode in ["easy", "hard"] {
+        assert!(
+            files
+                .iter()
+                .any(|p| p.to_string_lossy().contains(&format!("-{mode}-"))),
+            "no {mode} trace of {game}"
+        );
+    }
     for path in &files {
         let report = replay_trace_as(game, &read(path)).unwrap();
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -87,15 +95,42 @@ fn leaper_traces_replay_exactly() {
 }
 
 #[test]
+fn coinrun_traces_with_walking_enemies_replay_exactly() {
+    // levels 63 and 114 hold walking enemies (entity type 5) that move along their paths; the
+    // replay compares their positions at every step
+    for (name, enemies) in [
+        ("coinrun-easy-L63x1.json.gz", 3),
+        ("coinrun-easy-L114x1.json.gz", 9),
+    ] {
+        let text = read(&data_dir().join(name));
+        let report = replay_trace_as(GameId::CoinRun, &text).unwrap();
+        assert!(report.is_exact(), "{name}: {report}");
+        let trace: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let step0 = &trace["steps"][0]["entities"];
+        let walking = |s: &serde_json::Value| {
+            s.as_array()
+                .unwrap()
+                .iter()
+                .filter(|e| e[0].as_i64() == Some(hra_envs::procgen::ids::coinrun::ENEMY as i64))
+                .map(|e| e[1].as_f64().unwrap())
+                .collect::<Vec<f64>>()
+        };
+        let (first, later) = (walking(step0), walking(&trace["steps"][50]["entities"]));
+        assert_eq!(first.len(), enemies, "{name}");
+        assert!(first != later, "{name}: the enemies do not walk");
+    }
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
-    let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json"))).unwrap();
+    let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json.gz"))).unwrap();
     assert!(report.is_exact(), "{report}");
     assert!(report.episodes_ended >= 1);
 }
 
 #[test]
 fn replay_reports_where_a_trace_differs() {
-    let text = read(&data_dir().join("maze-easy-L2x1.json"));
+    let text = read(&data_dir().join("maze-easy-L2x1.json.gz"));
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let r = v["steps"][5]["step_rand_int"].as_i64().unwrap();
     v["steps"][5]["step_rand_int"] = (r + 1).into();
@@ -335,21 +370,5 @@ fn random_play_keeps_invariants_long() {
                 fuzz(game, mode, 125_000, seed);
             }
         }
-    }
-}
-
-/// Hard mode of miner, chaser and leaper, recorded from a rebuild of procgen 0.10.7
-/// (`tests/data/procgen/mirror/README.md`).
-#[test]
-fn hard_mode_traces_of_the_later_games_replay_exactly() {
-    for (name, game, steps) in [
-        ("miner-hard-L0x1.json", GameId::Miner, 951),
-        ("chaser-hard-L0x1.json", GameId::Chaser, 269),
-        ("leaper-hard-L2x1.json", GameId::Leaper, 167),
-    ] {
-        let path = data_dir().join("mirror").join(name);
-        let report = replay_trace_as(game, &read(&path)).unwrap();
-        assert!(report.is_exact(), "{name}: {report}");
-        assert_eq!((report.steps, report.episodes_ended), (steps, 3), "{name}");
     }
 }

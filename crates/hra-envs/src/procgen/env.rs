@@ -200,11 +200,10 @@ impl Env for ProcgenEnv {
     }
 
     /// Builds procgen level [`level_seed_of`]`(seed)`: the state `Game::reset` makes for that
-    /// level seed, with the per-episode bookkeeping that procgen carries over between episodes
-    /// (last move, reward timer) set to a fresh game's, so the episode depends on `seed` only.
+    /// level seed, with what procgen carries over between episodes (last move, reward timer,
+    /// miner's diamond count) set to a fresh game's, so the episode depends on `seed` only.
     fn reset(&mut self, seed: u64) {
-        let (eng, logic) = self.game.parts();
-        eng.reset_to_level(logic, level_seed_of(seed));
+        self.game.reset_to_level(level_seed_of(seed));
         self.seed = seed;
         self.done = false;
         self.renderer.refresh(&self.game);

@@ -11,9 +11,7 @@
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
 //! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
 //! distribution modes. The state after every step matches traces recorded from the real package
-//! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
-//! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
-//! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
+//! in both modes (`tests/data/procgen/`, checked by [`replay_trace`]). [`render`] draws the
 //! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
 //! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
 //!
@@ -33,7 +31,9 @@
 //!   ported games and is not reproduced.
 //! - The maze generator's stale Kruskal sets are dropped instead of kept (nothing reads them).
 //! - Miner's `diamonds_remaining` is not reset by a new level (the exit test of an episode's
-//!   first step sees the previous episode's count, as in the C++). Grid lookups by linear index
+//!   first step sees the previous episode's count, as in the C++); the automatic resets of
+//!   [`ProcgenGame::act`] keep that, while a reset to a chosen level ([`ProcgenEnv`]'s
+//!   `reset(seed)`) starts every game's own state from a new game's. Grid lookups by linear index
 //!   (`get_obj(idx)`, miner and chaser) wrap across rows and are out of bounds only outside
 //!   `0..w*h`.
 //! - Chaser: an enemy with no open way would make the C++ divide by zero; the port keeps its
@@ -79,7 +79,7 @@ pub use engine::{
 };
 pub use env::{ProcgenEnv, env_id, env_ids, env_spec, level_seed_of, parse_env_id};
 pub use score::{ScoreRange, score_range};
-pub use trace::{Mismatch, ReplayReport, Trace, replay_trace, replay_trace_as};
+pub use trace::{Mismatch, ReplayReport, Trace, read_trace_file, replay_trace, replay_trace_as};
 
 use engine::{Engine, GameLogic};
 use seeding::LevelSeeder;
@@ -441,6 +441,25 @@ impl ProcgenGame {
         Ok(game)
     }
 
+    /// Builds level `level_seed` as a new game would (`Game::reset` on that seed): the game's own
+    /// state that the C++ carries from one episode into the next (miner's `diamonds_remaining`,
+    /// read by the first step's exit test) starts from a new game's, like the engine's
+    /// bookkeeping in [`Engine::reset_to_level`], so a used game and a fresh one build the same
+    /// episode. (Automatic resets inside [`ProcgenGame::act`] keep the carry-over, as procgen does.)
+    pub(crate) fn reset_to_level(&mut self, level_seed: i32) {
+        self.logic = match &self.logic {
+            Logic::Maze(_) => Logic::Maze(Default::default()),
+            Logic::Heist(_) => Logic::Heist(Default::default()),
+            Logic::BigFish(_) => Logic::BigFish(Default::default()),
+            Logic::Miner(_) => Logic::Miner(Default::default()),
+            Logic::Chaser(_) => Logic::Chaser(Default::default()),
+            Logic::CoinRun(_) => Logic::CoinRun(Default::default()),
+            Logic::Leaper(_) => Logic::Leaper(Default::default()),
+        };
+        let (eng, logic) = self.parts();
+        eng.reset_to_level(logic, level_seed);
+    }
+
     /// The game's rules, read-only (for drawing).
     fn logic(&self) -> &dyn GameLogic {
         match &self.logic {
@@ -555,7 +574,8 @@ impl ProcgenGame {
         self.engine.bg_pct_x
     }
 
-    /// Whether the view is centred on the agent (false in all ported games and modes).
+    /// Whether the view follows the agent (procgen's `center_agent`: true unless the game's
+    /// `game_reset` clears it; coinrun keeps it).
     pub fn center_agent(&self) -> bool {
         self.engine.center_agent
     }
@@ -571,6 +591,58 @@ impl ProcgenGame {
         match &self.logic {
             Logic::Heist(h) => Some(&h.has_keys),
             _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A game that has been played resets to a chosen level exactly like a new game: its own
+    /// state (miner's diamond count, which the C++ carries into the next episode), entities, grid
+    /// and the steps after the reset.
+    #[test]
+    fn reset_to_a_level_forgets_what_the_game_carried_over() {
+        for game in GameId::ALL {
+            for mode in [DistributionMode::Easy, DistributionMode::Hard] {
+                let opts = ProcgenOptions {
+                    distribution_mode: mode,
+                    ..ProcgenOptions::new(game)
+                };
+                let mut used = ProcgenGame::new(opts.clone()).unwrap();
+                let mut lcg = 0x2545_f491_4f6c_dd1du64;
+                let mut next_action = move || {
+                    lcg = lcg.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+                    ((lcg >> 33) % NUM_ACTIONS as u64) as usize
+                };
+                for _ in 0..1500 {
+                    used.act(next_action());
+                }
+                let mut fresh = ProcgenGame::new(opts).unwrap();
+                used.reset_to_level(42);
+                fresh.reset_to_level(42);
+                assert_eq!(
+                    format!("{:?}", used.logic),
+                    format!("{:?}", fresh.logic),
+                    "{game} {mode:?}: the game's own state after reset"
+                );
+                for t in 0..200 {
+                    assert_eq!(
+                        used.entities(),
+                        fresh.entities(),
+                        "{game} {mode:?} step {t}"
+                    );
+                    assert_eq!(used.grid(), fresh.grid(), "{game} {mode:?} step {t}");
+                    let a = next_action();
+                    let (step_used, step_fresh) = (used.act(a), fresh.act(a));
+                    assert_eq!(step_used, step_fresh, "{game} {mode:?} step {t}");
+                    if step_used.1 {
+                        // the next episode's level comes from each game's own level seeder
+                        break;
+                    }
+                }
+            }
         }
     }
 }

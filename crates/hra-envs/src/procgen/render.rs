@@ -3,9 +3,11 @@
 //! The drawing follows `BasicAbstractGame::game_draw` of procgen 0.10.7 step by step:
 //!
 //! 1. `prepare_for_drawing`: the view is centred on the world's middle
-//!    (`center = main_width / 2, main_height / 2`); with `center_agent` off (every ported game
-//!    and mode) the visible side is `visibility = max(main_width, main_height)` world units,
-//!    otherwise the game's `visibility` around the agent. `unit = 64 / visibility × size / 64`
+//!    (`center = main_width / 2, main_height / 2`); with `center_agent` off (games whose
+//!    `game_reset` clears it, such as maze, heist, bigfish, miner, chaser and leaper) the visible
+//!    side is `visibility = max(main_width, main_height)` world units, otherwise (coinrun, which
+//!    keeps procgen's default `center_agent = true`) the game's `visibility` around the point its
+//!    `choose_center` picks (the agent by default). `unit = 64 / visibility × size / 64`
 //!    pixels per world unit, `view_dim = visibility`, `x_off = unit × (center_x − view_dim / 2)`,
 //!    `y_off` likewise; world y grows upwards, pixel y downwards.
 //! 2. `draw_background`: black, then the background picture of `background_index` over the

@@ -5,6 +5,9 @@
 //! [`ProcgenGame`] and lists every difference: level seeds, grids, entity types, counts, rewards,
 //! `first`, `cur_time` and `step_rand_int` must be equal, entity floats within [`FLOAT_TOL`].
 
+use std::io::Read;
+use std::path::Path;
+
 use serde::Deserialize;
 
 use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, ProcgenOptions};
@@ -13,6 +16,20 @@ use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, Pr
 pub const FLOAT_TOL: f64 = 1e-4;
 /// How many mismatches a report keeps (it counts all of them).
 pub const MAX_REPORTED: usize = 100;
+
+/// Reads a trace file's JSON text: plain (`*.json`) or gzip-compressed (`*.json.gz`, how the
+/// repository stores them), told apart by the `.gz` extension.
+pub fn read_trace_file(path: &Path) -> std::io::Result<String> {
+    let bytes = std::fs::read(path)?;
+    if path.extension().is_some_and(|e| e == "gz") {
+        let mut text = String::new();
+        flate2::read::GzDecoder::new(bytes.as_slice()).read_to_string(&mut text)?;
+        Ok(text)
+    } else {
+        String::from_utf8(bytes)
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    }
+}
 
 /// A whole trace file.
 #[derive(Debug, Clone, Deserialize)]
