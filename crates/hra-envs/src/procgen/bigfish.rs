@@ -116,3 +116,44 @@ impl GameLogic for BigFish {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::procgen::{GameId, ProcgenGame, ProcgenOptions};
+
+    /// A script that puts one small fish onto the agent each step (the other fish removed): each
+    /// is eaten for 1, the agent grows by `r_inc`, and the 30th also gives the completion bonus
+    /// and ends the level as complete.
+    #[test]
+    fn eating_the_quota_completes_the_level_with_the_bonus() {
+        for mode in [DistributionMode::Easy, DistributionMode::Hard] {
+            let opts = ProcgenOptions {
+                distribution_mode: mode,
+                num_levels: 1,
+                ..ProcgenOptions::new(GameId::BigFish)
+            };
+            let mut game = ProcgenGame::new(opts).unwrap();
+            let start_r = game.agent().rx;
+            for eaten in 1..=FISH_QUOTA {
+                let eng = &mut game.engine;
+                eng.entities.truncate(1);
+                let (x, y) = (eng.entities[AGENT].x, eng.entities[AGENT].y);
+                eng.add_entity(x, y, 0.0, 0.0, FISH_MIN_R, FISH);
+                let (reward, first) = game.act(4); // NOOP
+                if eaten < FISH_QUOTA {
+                    assert_eq!(
+                        (reward, first),
+                        (POSITIVE_REWARD, false),
+                        "{mode:?} {eaten}"
+                    );
+                    let grown = start_r + eaten as f32 * (FISH_MAX_R - start_r) / 30.0;
+                    assert!((game.agent().rx - grown).abs() < 1e-4, "{mode:?} {eaten}");
+                } else {
+                    assert_eq!(reward, POSITIVE_REWARD + COMPLETION_BONUS, "{mode:?}");
+                    assert!(first && game.level_complete(), "{mode:?}");
+                }
+            }
+        }
+    }
+}

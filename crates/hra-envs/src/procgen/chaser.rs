@@ -347,3 +347,49 @@ impl GameLogic for Chaser {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::procgen::{GameId, Logic, ProcgenGame, ProcgenOptions};
+
+    /// A script that places the agent on one orb after another (with the enemies removed)
+    /// collects every orb: each gives `ORB_REWARD`, the last one also the completion bonus,
+    /// and ends the level as complete.
+    #[test]
+    fn eating_the_last_orb_completes_the_level_with_the_bonus() {
+        for mode in [DistributionMode::Easy, DistributionMode::Hard] {
+            let opts = ProcgenOptions {
+                distribution_mode: mode,
+                num_levels: 1,
+                ..ProcgenOptions::new(GameId::Chaser)
+            };
+            let mut game = ProcgenGame::new(opts).unwrap();
+            let total = match &game.logic {
+                Logic::Chaser(c) => c.total_orbs,
+                _ => unreachable!("a chaser game"),
+            };
+            assert!(total > 0);
+            for eaten in 1..=total {
+                if let Logic::Chaser(c) = &mut game.logic {
+                    c.total_enemies = 0;
+                }
+                let eng = &mut game.engine;
+                eng.entities
+                    .retain(|e| !matches!(e.kind, ENEMY | ENEMY_EGG | LARGE_ORB));
+                let cell = eng.cells_with_type(ORB)[0];
+                let w = eng.main_width;
+                let agent = eng.agent();
+                agent.x = (cell % w) as f32 + 0.5;
+                agent.y = (cell / w) as f32 + 0.5;
+                let (reward, first) = game.act(4); // NOOP
+                if eaten < total {
+                    assert_eq!((reward, first), (ORB_REWARD, false), "{mode:?} orb {eaten}");
+                } else {
+                    assert_eq!(reward, ORB_REWARD + COMPLETION_BONUS, "{mode:?}");
+                    assert!(first && game.level_complete(), "{mode:?}");
+                }
+            }
+        }
+    }
+}
