@@ -273,6 +273,36 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
 }
 
 #[test]
+fn procgen_ids_of_unknown_games_and_modes_are_one_line_errors() {
+    for (id, needle) in [
+        (
+            "procgen-pong-v0",
+            "unknown procgen game `pong`: use bigfish",
+        ),
+        (
+            "procgen-coinrun-extreme-v0",
+            "`extreme` is not supported for coinrun: use procgen-coinrun-v0 (easy) or procgen-coinrun-hard-v0 (hard)",
+        ),
+        (
+            "procgen-maze-memory-v0",
+            "`memory` is not supported for maze",
+        ),
+        (
+            "procgen-maze-hard",
+            "use procgen-maze-v0 (easy) or procgen-maze-hard-v0 (hard)",
+        ),
+    ] {
+        for cmd in ["bench", "show"] {
+            let out = hra(&["env", cmd, id]);
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(out.status.code(), Some(2), "{cmd} {id}: {err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            assert!(err.contains(needle), "{needle:?} not in {err}");
+        }
+    }
+}
+
+#[test]
 fn show_and_bench_procgen() {
     let out = hra(&["env", "show", "procgen-maze-v0", "--seed", "3"]);
     let text = stdout(&out);
@@ -292,7 +322,8 @@ fn show_and_bench_procgen() {
         text
     );
 
-    // RGB by default for procgen; the ratio against the real package is printed.
+    // RGB by default for procgen; no ratio against figures stored from another machine, the
+    // side-by-side script is named instead.
     let out = hra(&[
         "env",
         "bench",
@@ -309,10 +340,8 @@ fn show_and_bench_procgen() {
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(0), "{text}");
     assert!(text.contains("obs=rgb [64, 64, 3]"), "{text}");
-    assert!(
-        text.contains("vs procgen 0.10.7 heist x64 (26952 steps/CPU-s, RGB)"),
-        "{text}"
-    );
+    assert!(!text.contains(" vs "), "{text}");
+    assert!(text.contains("tools/procgen_speed.py"), "{text}");
     let out = hra(&["env", "bench", "procgen-heist-v0", "--obs", "symbolic"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no symbolic observation"));

@@ -517,3 +517,61 @@ fn crafter_runs_are_scored_over_all_training_episodes_with_over_training() {
     assert_error(&report(&args), "no training_episodes");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Fig. 5's aggregate: one `hra report` call over runs on every ported procgen game, normalised by
+/// Procgen's R_min / R_max (`--normalize procgen`) and by the PPO baseline (`--baseline`), checked
+/// against the formulas by hand.
+#[test]
+fn every_procgen_game_in_one_report_under_both_normalisations() {
+    use hra_envs::procgen::{DistributionMode, GameId, env_id, score_range};
+    let dir = scratch_dir("report-runs", "procgen-all");
+    let games = GameId::ALL;
+    let score = |mode: &str, g: usize, seed: u64| {
+        let r = score_range(games[g], DistributionMode::Easy);
+        let frac = if mode == "ppo" { 0.3 } else { 0.5 } + 0.05 * seed as f64 + 0.01 * g as f64;
+        r.min + frac * (r.max - r.min)
+    };
+    let mut runs = Vec::new();
+    for mode in ["ppo", "hra-avg"] {
+        for seed in [1u64, 2] {
+            for (g, &game) in games.iter().enumerate() {
+                let task = env_id(game, DistributionMode::Easy);
+                runs.push(fake_run(&dir, mode, task, seed, score(mode, g, seed)));
+            }
+        }
+    }
+    let point = |r: &serde_json::Value, label: &str| {
+        r["aggregates"][label]["mean"]["point"]
+            .as_f64()
+            .expect("mean")
+    };
+    let n = games.len() as f64;
+    let r = report_json(&runs, &["--normalize", "procgen"]);
+    assert_eq!(r["tasks"].as_array().map(Vec::len), Some(games.len()));
+    for (label, base) in [("ppo/ppo", 0.3), ("ppo/hra-avg", 0.5)] {
+        // mean over games of the mean over seeds 1, 2 of base + 0.05 seed + 0.01 g
+        let want = base + 0.075 + 0.01 * (n - 1.0) / 2.0;
+        assert!((point(&r, label) - want).abs() < 1e-9, "{label}");
+    }
+    let b = report_json(&runs, &["--baseline", "ppo/ppo"]);
+    let mut want = 0.0;
+    for g in 0..games.len() {
+        let mean = |mode| (score(mode, g, 1) + score(mode, g, 2)) / 2.0;
+        want += mean("hra-avg") / mean("ppo") / n;
+    }
+    assert!((point(&b, "ppo/hra-avg") - want).abs() < 1e-9);
+    assert!((point(&b, "ppo/ppo") - 1.0).abs() < 1e-9);
+
+    // a task that is no procgen id cannot be normalised by procgen's table
+    let other = fake_run(&dir, "ppo", "MiniGrid-FourRooms-v0", 1, 0.5);
+    let o = report(&[
+        other.as_os_str(),
+        "--normalize".as_ref(),
+        "procgen".as_ref(),
+    ]);
+    assert_error(
+        &o,
+        "--normalize procgen: task MiniGrid-FourRooms-v0 is no procgen env id",
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -368,7 +368,14 @@ fn bad_configs_fail_before_training_naming_the_field() {
             "env.distribution_mode: only procgen environments have one",
         ),
         (vec!["env.obs=symbolic"], "has no symbolic observation"),
-        (vec!["env.id=procgen-ninja-v0"], "env.id"),
+        (
+            vec!["env.id=procgen-coinrun-extreme-v0"],
+            "distribution_mode `extreme` is not supported for coinrun: use procgen-coinrun-v0 (easy) or procgen-coinrun-hard-v0 (hard)",
+        ),
+        (
+            vec!["env.id=procgen-pong-v0"],
+            "env.id: unknown environment id `procgen-pong-v0`: unknown procgen game `pong`: use",
+        ),
     ] {
         let o = train(&procgen, &out, &sets);
         expect_input_error(&o, needle);

@@ -166,17 +166,6 @@ fn measured(
     Ok((run, per_cpu))
 }
 
-/// Python minigrid 3.2.0 single-env steps per CPU-second on this machine type (minigrid.md §11).
-fn python_anchor(env_id: &str, obs: ObsMode) -> Option<f64> {
-    match (env_id, obs) {
-        ("MiniGrid-MultiRoom-N4-S5-v0", ObsMode::Symbolic) => Some(8_480.0),
-        ("MiniGrid-MultiRoom-N4-S5-v0", ObsMode::Rgb) => Some(2_347.0),
-        ("MiniGrid-FourRooms-v0", ObsMode::Symbolic) => Some(8_412.0),
-        ("MiniGrid-FourRooms-v0", ObsMode::Rgb) => Some(2_617.0),
-        _ => None,
-    }
-}
-
 /// The observation mode of an env when none is asked for: symbolic where it has one, else rgb.
 fn default_obs(env_id: &str) -> ObsMode {
     if hra_envs::spec(env_id, ObsMode::Symbolic).is_ok() {
@@ -184,23 +173,6 @@ fn default_obs(env_id: &str) -> ObsMode {
     } else {
         ObsMode::Rgb
     }
-}
-
-/// procgen 0.10.7's steps per CPU-second with 64 envs and RGB observations on this machine type
-/// (`ProcgenGym3Env(num=64)`, easy; docs/envs/procgen.md).
-fn procgen_anchor(env_id: &str) -> Option<(&'static str, f64)> {
-    use hra_envs::procgen::GameId;
-    let (game, _) = hra_envs::procgen::parse_env_id(env_id)?;
-    let per_cpu_s = match game {
-        GameId::Maze => 19_581.0,
-        GameId::Heist => 26_952.0,
-        GameId::BigFish => 34_374.0,
-        GameId::Miner => 19_342.0,
-        GameId::Chaser => 26_917.0,
-        GameId::CoinRun => 15_994.0,
-        GameId::Leaper => 25_144.0,
-    };
-    Some((game.name(), per_cpu_s))
 }
 
 fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
@@ -247,7 +219,6 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
     })?;
     row("single env", &run, single_per_cpu);
 
-    let mut vec_per_cpu = Vec::new();
     for &threads in &args.threads {
         let config = VecEnvConfig {
             threads,
@@ -262,9 +233,6 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
             &run,
             per_cpu,
         );
-        if let Some(r) = per_cpu {
-            vec_per_cpu.push((threads, r));
-        }
     }
 
     let mean = bench::reset_time(env.as_mut(), args.resets, args.seed).context("reset bench")?;
@@ -273,26 +241,11 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
         mean.as_secs_f64() * 1e6,
         args.resets
     );
-    if let Some(py) = python_anchor(&args.env_id, obs) {
-        let (ours, unit) = match single_per_cpu {
-            Some(r) => (r, "steps/CPU-s"),
-            None => (run.steps_per_sec(), "steps/s (wall)"),
-        };
+    if procgen::parse_env_id(&args.env_id).is_some() {
+        // A ratio is only measured side by side: no figure recorded on another machine here.
         println!(
-            "single env vs Python minigrid 3.2.0 ({py:.0} steps/CPU-s, minigrid.md §11): \
-             {ours:.0} {unit} = {:.0}x",
-            ours / py
+            "against the real procgen 0.10.7 on this machine: python3 tools/procgen_speed.py --python PY310 --games GAME"
         );
-    }
-    if let Some((game, real)) = procgen_anchor(&args.env_id) {
-        for (threads, ours) in vec_per_cpu {
-            println!(
-                "VecEnv x{} threads={threads} vs procgen 0.10.7 {game} x64 ({real:.0} steps/CPU-s, RGB): \
-                 {ours:.0} steps/CPU-s = {:.1}x",
-                args.envs,
-                ours / real
-            );
-        }
     }
     Ok(ExitCode::SUCCESS)
 }

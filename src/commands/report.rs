@@ -42,7 +42,8 @@ pub struct Args {
     #[arg(value_name = "RUN_DIR")]
     runs: Vec<PathBuf>,
     /// With run directories: min-max normalise each task's returns,
-    /// `minmax:TASK=LOW..HIGH[,TASK=LOW..HIGH…]` (every task listed).
+    /// `minmax:TASK=LOW..HIGH[,TASK=LOW..HIGH…]` (every task listed), or `procgen`: every task a
+    /// procgen env id, by the Procgen paper's R_min / R_max of its game and mode.
     #[arg(long, value_name = "SPEC", conflicts_with = "baseline")]
     normalize: Option<String>,
     /// With run directories: divide each task's returns by this label's mean return on it.

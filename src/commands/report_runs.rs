@@ -1,4 +1,4 @@
-//! `hra report RUN_DIR... [--normalize minmax:TASK=LOW..HIGH,... | --baseline LABEL] [--reps N]
+//! `hra report RUN_DIR... [--normalize minmax:TASK=LOW..HIGH,... | procgen | --baseline LABEL] [--reps N]
 //! [--seed S] [--out DIR] [--json]`: the aggregate statistics of `--scores` mode
 //! ([`super::report`]) over run directories of `hra train`.
 //!
@@ -427,6 +427,7 @@ fn normalize(
             offset: vec![0.0; k],
             scale: vec![1.0; k],
         }),
+        (Some("procgen"), _) => procgen_ranges(&g.tasks),
         (Some(spec), _) => parse_minmax(spec, &g.tasks),
         (None, Some(label)) => {
             let Some((_, rows)) = g.labels.iter().find(|(l, _)| l == label) else {
@@ -454,6 +455,27 @@ fn normalize(
             })
         }
     }
+}
+
+/// `procgen`: every task is a procgen env id, normalised by the Procgen paper's
+/// `(R − R_min) / (R_max − R_min)` of its game and mode ([`hra_envs::score_range`]).
+fn procgen_ranges(tasks: &[String]) -> Result<Normalization> {
+    let mut offset = Vec::with_capacity(tasks.len());
+    let mut scale = Vec::with_capacity(tasks.len());
+    for task in tasks {
+        let Some(r) = hra_envs::score_range(task) else {
+            return Err(InputError::new(format!(
+                "--normalize procgen: task {task} is no procgen env id (procgen-<game>-v0 or procgen-<game>-hard-v0); give its range with --normalize minmax:TASK=LOW..HIGH,..."
+            )));
+        };
+        offset.push(r.min);
+        scale.push(r.max - r.min);
+    }
+    Ok(Normalization {
+        kind: "procgen (R - R_min) / (R_max - R_min), Cobbe et al. 2020".into(),
+        offset,
+        scale,
+    })
 }
 
 /// `minmax:TASK=LOW..HIGH[,TASK=LOW..HIGH…]`, every task listed once, `HIGH > LOW`.

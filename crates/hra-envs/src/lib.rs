@@ -290,6 +290,15 @@ pub enum EnvError {
         /// Comma-separated list of registered ids.
         known: String,
     },
+    /// A `procgen-…` id that names no registered procgen env (see
+    /// [`procgen::unregistered_id_error`]).
+    #[error("unknown environment id `{id}`: {reason}")]
+    UnknownProcgenEnv {
+        /// The id asked for.
+        id: String,
+        /// What is wrong with it and which ids to use instead.
+        reason: String,
+    },
     /// The observation mode name is not `symbolic` or `rgb`.
     #[error("unknown observation mode `{0}`; use \"symbolic\" or \"rgb\"")]
     UnknownObsMode(String),
@@ -360,10 +369,16 @@ pub fn spec(id: &str, obs: ObsMode) -> Result<EnvSpec, EnvError> {
     }
     minigrid::spec(id, obs)
         .or_else(|| crafter::spec(id, obs))
-        .ok_or_else(|| EnvError::UnknownEnv {
-            id: id.to_string(),
-            known: registered_ids().join(", "),
-        })
+        .ok_or_else(|| unknown_env(id))
+}
+
+/// The error for an id no env family registers: what is wrong with a `procgen-…` id, else the
+/// list of registered ids.
+fn unknown_env(id: &str) -> EnvError {
+    procgen::unregistered_id_error(id).unwrap_or_else(|| EnvError::UnknownEnv {
+        id: id.to_string(),
+        known: registered_ids().join(", "),
+    })
 }
 
 /// Creates the environment registered under `id`, observing in `obs` mode.
@@ -391,10 +406,7 @@ pub fn make(id: &str, obs: ObsMode) -> Result<Box<dyn Env>, EnvError> {
     if procgen::parse_env_id(id).is_some() {
         return Ok(Box::new(procgen::ProcgenEnv::from_id(id, obs)?));
     }
-    Err(EnvError::UnknownEnv {
-        id: id.to_string(),
-        known: registered_ids().join(", "),
-    })
+    Err(unknown_env(id))
 }
 
 #[cfg(test)]

@@ -352,10 +352,10 @@ fn fuzz(game: GameId, mode: DistributionMode, steps: usize, seed: u64) {
 
 #[test]
 fn random_play_keeps_invariants() {
-    // short in debug builds; `cargo test --release -- --ignored` runs the long version
+    // 10⁴ random steps per game (2 modes × 5,000); `cargo test --release -- --ignored` runs 10⁶
     for game in GameId::ALL {
         for mode in [DistributionMode::Easy, DistributionMode::Hard] {
-            fuzz(game, mode, 1_500, 11);
+            fuzz(game, mode, 5_000, 11);
         }
     }
 }

@@ -3,7 +3,7 @@
 use std::sync::OnceLock;
 
 use super::render::{self, ObsRenderer, RENDER_SIZE};
-use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenGame, ProcgenOptions};
+use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, ProcgenOptions};
 use crate::{Env, EnvError, EnvSpec, ObsMode, RgbImage, SplitMix64, Step};
 
 /// Seeds below this are procgen level seeds as they are (`i32::MAX`; procgen draws `0..2^31-1`).
@@ -64,6 +64,47 @@ pub fn parse_env_id(id: &str) -> Option<(GameId, DistributionMode)> {
         DistributionMode::Hard
     };
     Some((GameId::ALL[i / 2], mode))
+}
+
+/// Why `id`, which starts like a procgen id (`procgen-…`) but is not registered, names no
+/// environment: an unknown or unported game, a distribution mode this port does not have
+/// (`extreme`, `memory`, `exploration`), or a malformed id. `None` for ids without the prefix.
+///
+/// ```
+/// use hra_envs::procgen::unregistered_id_error;
+/// let e = unregistered_id_error("procgen-coinrun-memory-v0").unwrap().to_string();
+/// assert!(e.contains("`memory` is not supported") && e.contains("procgen-coinrun-hard-v0"));
+/// assert!(unregistered_id_error("procgen-pong-v0").unwrap().to_string().contains("unknown procgen game `pong`"));
+/// assert!(unregistered_id_error("MiniGrid-Nope-v0").is_none());
+/// ```
+pub fn unregistered_id_error(id: &str) -> Option<EnvError> {
+    let rest = id.strip_prefix("procgen-")?;
+    let body = rest.strip_suffix("-v0").unwrap_or(rest);
+    let (game, mode) = match body.split_once('-') {
+        Some((g, m)) => (g, Some(m)),
+        None => (body, None),
+    };
+    let reason = match GameId::parse(game) {
+        Err(e) => e.to_string(),
+        Ok(g) => {
+            let fix = format!(
+                "use {} (easy) or {} (hard)",
+                env_id(g, DistributionMode::Easy),
+                env_id(g, DistributionMode::Hard)
+            );
+            match mode.map(|m| (m, DistributionMode::parse_for(g, m))) {
+                Some((m, Err(ProcgenError::UnsupportedDistributionMode { .. }))) => {
+                    format!("distribution_mode `{m}` is not supported for {g}: {fix}")
+                }
+                Some((m, Err(_))) => format!("unknown distribution_mode `{m}`: {fix}"),
+                _ => format!("procgen ids are procgen-<game>-v0 and procgen-<game>-hard-v0: {fix}"),
+            }
+        }
+    };
+    Some(EnvError::UnknownProcgenEnv {
+        id: id.to_string(),
+        reason,
+    })
 }
 
 fn symbolic_error(id: &str) -> EnvError {

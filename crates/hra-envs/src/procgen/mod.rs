@@ -77,7 +77,9 @@ pub use engine::{
     AGENT_OBJ, DOOR_OBJ, EXIT_OBJ, EXPLOSION, EXPLOSION5, Entity, Grid, INVALID_OBJ, KEY_OBJ,
     PLAYER, SPACE, TRAIL, WALL_OBJ,
 };
-pub use env::{ProcgenEnv, env_id, env_ids, env_spec, level_seed_of, parse_env_id};
+pub use env::{
+    ProcgenEnv, env_id, env_ids, env_spec, level_seed_of, parse_env_id, unregistered_id_error,
+};
 pub use score::{ScoreRange, score_range};
 pub use trace::{Mismatch, ReplayReport, Trace, read_trace_file, replay_trace, replay_trace_as};
 
@@ -166,18 +168,21 @@ const PROCGEN_GAMES: [&str; 16] = [
     "starpilot",
 ];
 
+/// The ported games' names in alphabetical order, comma-separated (for error messages).
+fn ported_game_names() -> String {
+    let mut names: Vec<&str> = GameId::ALL.iter().map(|g| g.name()).collect();
+    names.sort_unstable();
+    names.join(", ")
+}
+
 /// Errors of the procgen port.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProcgenError {
     /// The name is no procgen game.
-    #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
-    )]
+    #[error("unknown procgen game `{0}`: use {games}", games = ported_game_names())]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
-    #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
-    )]
+    #[error("procgen game `{0}` is not ported: use {games}", games = ported_game_names())]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
     #[error("unknown distribution_mode `{0}`: use easy or hard")]
