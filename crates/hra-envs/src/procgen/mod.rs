@@ -7,10 +7,10 @@
 //! What is ported: the engine (`Game` + `BasicAbstractGame`: level seeding, time limits, the
 //! per-step random int, grid and entity movement with collisions, and every random draw a level
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
-//! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
-//! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
-//! distribution modes. The state after every step matches traces recorded from the real package
+//! ratios), `std::mt19937` with procgen's `RandGen`, the maze and cave (`roomgen.cpp`)
+//! generators, and the games [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`],
+//! [`GameId::Miner`], [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and
+//! [`GameId::Jumper`] in the `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
 //! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
 //! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
@@ -25,7 +25,8 @@
 //! - `float` state stays `f32`; mixed `float`/`double` expressions (`.9 * vx`, `sign(d) * r`,
 //!   `pow(rand01(), 1.4)`, `(x + .5) * scale`) are computed in `f64` and rounded where the C++
 //!   assigns to a `float`. `sqrt`/`floor`/`ceil` results only feed integer casts or exact sums,
-//!   so their `float`/`double` overload does not matter.
+//!   so their `float`/`double` overload does not matter. A `float` draw compared with a `double`
+//!   literal (`rand01() < .8` in jumper) is compared in `double`.
 //! - Asset sizes (aspect ratios, theme counts) are compiled in from procgen 0.10.7's PNGs; no
 //!   image is loaded. Generated assets (`use_generated_assets`) are not supported.
 //! - The agent is entity 0 (the C++ pushes it first after every `entities.clear()`); the C++
@@ -61,12 +62,14 @@ mod coinrun;
 mod engine;
 mod env;
 mod heist;
+mod jumper;
 mod leaper;
 mod maze;
 mod mazegen;
 mod miner;
 pub mod render;
 pub mod rng;
+mod roomgen;
 mod score;
 pub mod seeding;
 pub mod trace;
@@ -109,6 +112,13 @@ pub mod ids {
         pub use super::super::coinrun::{
             CRATE, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, GOAL, LAVA_MID, LAVA_TOP, PLAYER_JUMP,
             PLAYER_RIGHT1, PLAYER_RIGHT2, SAW, SAW2, WALL_MID, WALL_TOP,
+        };
+    }
+    /// Jumper.
+    pub mod jumper {
+        pub use super::super::jumper::{
+            CAVEWALL, CAVEWALL_TOP, GOAL, PLAYER_JUMP, PLAYER_LEFT1, PLAYER_LEFT2, PLAYER_RIGHT1,
+            PLAYER_RIGHT2, SPIKE,
         };
     }
     /// Leaper.
@@ -171,12 +181,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or jumper"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or jumper"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -233,11 +243,13 @@ pub enum GameId {
     /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
     /// timeout 500).
     Leaper,
+    /// `jumper`: double-jump through a cave to the carrot past spikes (reward 10, timeout 1000).
+    Jumper,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 7] = [
+    pub const ALL: [GameId; 8] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -245,10 +257,11 @@ impl GameId {
         GameId::Chaser,
         GameId::CoinRun,
         GameId::Leaper,
+        GameId::Jumper,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -258,6 +271,7 @@ impl GameId {
             "chaser" => Ok(Self::Chaser),
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
+            "jumper" => Ok(Self::Jumper),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -275,6 +289,7 @@ impl GameId {
             Self::Chaser => "chaser",
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
+            Self::Jumper => "jumper",
         }
     }
 }
@@ -375,6 +390,7 @@ enum Logic {
     Chaser(chaser::Chaser),
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
+    Jumper(jumper::Jumper),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -430,6 +446,10 @@ impl ProcgenGame {
                 leaper::Leaper::configure(&mut engine);
                 Logic::Leaper(leaper::Leaper::default())
             }
+            GameId::Jumper => {
+                jumper::Jumper::configure(&mut engine);
+                Logic::Jumper(jumper::Jumper::default())
+            }
         };
         let mut game = Self {
             options,
@@ -451,6 +471,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Jumper(g) => g,
         }
     }
 
@@ -463,6 +484,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Jumper(g) => g,
         };
         (&mut self.engine, logic)
     }
