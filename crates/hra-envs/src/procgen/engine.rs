@@ -55,6 +55,8 @@ pub(crate) const WATER_BACKGROUNDS: i32 = 7;
 pub(crate) const PLATFORM_BACKGROUNDS: i32 = 62;
 /// `topdown_simple_backgrounds` of `resources.cpp` (chaser).
 pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: i32 = 1;
+/// `space_backgrounds` of `resources.cpp` (caveflyer).
+pub(crate) const SPACE_BACKGROUNDS: i32 = 13;
 
 /// A rectangular grid of object ids, row-major (`index = y * width + x`), y growing upwards.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -246,10 +248,12 @@ impl Entity {
         self.alpha *= self.alpha_decay;
     }
 
-    /// Turns the sprite towards `(dx, dy)` unless both are zero.
+    /// Turns the sprite towards `(dx, dy)` unless both are zero. `entity.cpp` includes
+    /// `<math.h>`, whose libstdc++ wrapper brings `std::atan2(float, float)` into the global
+    /// namespace: procgen 0.10.7's `libenv.so` calls `atan2f` here, as `f32::atan2` does.
     pub(crate) fn face_direction(&mut self, dx: f32, dy: f32, rotation_offset: f32) {
         if dx != 0.0 || dy != 0.0 {
-            self.rotation = -(f64::from(dy).atan2(f64::from(dx)) as f32) + rotation_offset;
+            self.rotation = -dy.atan2(dx) + rotation_offset;
         }
     }
 }
@@ -745,7 +749,9 @@ impl Engine {
         self.entities.iter().rposition(|e| e.kind == kind)
     }
 
-    fn erase_if_needed(&mut self) {
+    /// `erase_if_needed`: removes the entities marked for erasure and those out of the world
+    /// that erase themselves there, last first.
+    pub fn erase_if_needed(&mut self) {
         for i in (0..self.entities.len()).rev() {
             let e = &self.entities[i];
             if e.will_erase || (e.auto_erase && self.is_out_of_bounds(e)) {

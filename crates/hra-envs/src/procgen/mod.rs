@@ -9,8 +9,8 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze and cave (`roomgen.cpp`)
 //! generators, and the games [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`],
-//! [`GameId::Miner`], [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and
-//! [`GameId::Jumper`] in the `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
+//! [`GameId::Miner`], [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`],
+//! [`GameId::Jumper`] and [`GameId::CaveFlyer`] in the `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
 //! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
 //! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
@@ -27,6 +27,11 @@
 //!   assigns to a `float`. `sqrt`/`floor`/`ceil` results only feed integer casts or exact sums,
 //!   so their `float`/`double` overload does not matter. A `float` draw compared with a `double`
 //!   literal (`rand01() < .8` in jumper) is compared in `double`.
+//! - Trigonometry on `float`s follows the overload procgen 0.10.7's `libenv.so` really calls:
+//!   caveflyer's `cos`/`sin` of its `float` heading are the C `double` functions (it calls
+//!   `sincos`), `Entity::face_direction`'s `atan2` the `float` one (`atan2f`, through
+//!   `<math.h>`); both replay bit for bit against full-precision states of the real package,
+//!   while the other overloads drift by an ulp from the first step.
 //! - Asset sizes (aspect ratios, theme counts) are compiled in from procgen 0.10.7's PNGs; no
 //!   image is loaded. Generated assets (`use_generated_assets`) are not supported.
 //! - The agent is entity 0 (the C++ pushes it first after every `entities.clear()`); the C++
@@ -57,6 +62,7 @@
 
 mod art;
 mod bigfish;
+mod caveflyer;
 mod chaser;
 mod coinrun;
 mod engine;
@@ -100,6 +106,12 @@ pub mod ids {
     /// BigFish.
     pub mod bigfish {
         pub use super::super::bigfish::FISH;
+    }
+    /// CaveFlyer.
+    pub mod caveflyer {
+        pub use super::super::caveflyer::{
+            CAVEWALL, ENEMY, EXHAUST, GOAL, MARKER, OBSTACLE, PLAYER_BULLET, TARGET,
+        };
     }
     /// Chaser.
     pub mod chaser {
@@ -181,12 +193,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or jumper"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper, jumper or caveflyer"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or jumper"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper, jumper or caveflyer"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -245,11 +257,15 @@ pub enum GameId {
     Leaper,
     /// `jumper`: double-jump through a cave to the carrot past spikes (reward 10, timeout 1000).
     Jumper,
+    /// `caveflyer`: fly a rotating ship through a cave to the goal, shooting targets (reward 10
+    /// at the goal, 3 per target destroyed, timeout 1000).
+    #[serde(rename = "caveflyer")]
+    CaveFlyer,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 8] = [
+    pub const ALL: [GameId; 9] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -258,10 +274,11 @@ impl GameId {
         GameId::CoinRun,
         GameId::Leaper,
         GameId::Jumper,
+        GameId::CaveFlyer,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"jumper"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -272,6 +289,7 @@ impl GameId {
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
             "jumper" => Ok(Self::Jumper),
+            "caveflyer" => Ok(Self::CaveFlyer),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -290,6 +308,7 @@ impl GameId {
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
             Self::Jumper => "jumper",
+            Self::CaveFlyer => "caveflyer",
         }
     }
 }
@@ -391,6 +410,7 @@ enum Logic {
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
     Jumper(jumper::Jumper),
+    CaveFlyer(caveflyer::CaveFlyer),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -450,6 +470,10 @@ impl ProcgenGame {
                 jumper::Jumper::configure(&mut engine);
                 Logic::Jumper(jumper::Jumper::default())
             }
+            GameId::CaveFlyer => {
+                caveflyer::CaveFlyer::configure(&mut engine);
+                Logic::CaveFlyer(caveflyer::CaveFlyer)
+            }
         };
         let mut game = Self {
             options,
@@ -472,6 +496,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::Jumper(g) => g,
+            Logic::CaveFlyer(g) => g,
         }
     }
 
@@ -485,6 +510,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::Jumper(g) => g,
+            Logic::CaveFlyer(g) => g,
         };
         (&mut self.engine, logic)
     }

@@ -49,6 +49,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::Leaper, Hard) => (1.5, 10.0),
         (GameId::Jumper, Easy) => (3.0, 10.0),
         (GameId::Jumper, Hard) => (1.0, 10.0),
+        (GameId::CaveFlyer, Easy) => (3.5, 12.0),
+        (GameId::CaveFlyer, Hard) => (2.0, 13.4),
     };
     ScoreRange { min, max }
 }
