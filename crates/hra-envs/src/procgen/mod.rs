@@ -7,10 +7,9 @@
 //! What is ported: the engine (`Game` + `BasicAbstractGame`: level seeding, time limits, the
 //! per-step random int, grid and entity movement with collisions, and every random draw a level
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
-//! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
-//! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
-//! distribution modes. The state after every step matches traces recorded from the real package
+//! ratios), `std::mt19937` with procgen's `RandGen`, the maze and cave (`roomgen.cpp`)
+//! generators, libstdc++'s `std::sort` where a game's order depends on it, and the games of
+//! [`GameId::ALL`] in the `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
 //! in both modes (`tests/data/procgen/`, checked by [`replay_trace`]). [`render`] draws the
 //! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
 //! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
@@ -23,7 +22,13 @@
 //! - `float` state stays `f32`; mixed `float`/`double` expressions (`.9 * vx`, `sign(d) * r`,
 //!   `pow(rand01(), 1.4)`, `(x + .5) * scale`) are computed in `f64` and rounded where the C++
 //!   assigns to a `float`. `sqrt`/`floor`/`ceil` results only feed integer casts or exact sums,
-//!   so their `float`/`double` overload does not matter.
+//!   so their `float`/`double` overload does not matter. A `float` draw compared with a `double`
+//!   literal (`rand01() < .8` in jumper) is compared in `double`.
+//! - Trigonometry on `float`s follows the overload procgen 0.10.7's `libenv.so` really calls:
+//!   caveflyer's `cos`/`sin` of its `float` heading are the C `double` functions (it calls
+//!   `sincos`), `Entity::face_direction`'s `atan2` the `float` one (`atan2f`, through
+//!   `<math.h>`); both replay bit for bit against full-precision states of the real package,
+//!   while the other overloads drift by an ulp from the first step.
 //! - Asset sizes (aspect ratios, theme counts) are compiled in from procgen 0.10.7's PNGs; no
 //!   image is loaded. Generated assets (`use_generated_assets`) are not supported.
 //! - The agent is entity 0 (the C++ pushes it first after every `entities.clear()`); the C++
@@ -56,17 +61,20 @@
 
 mod art;
 mod bigfish;
+mod caveflyer;
 mod chaser;
 mod coinrun;
 mod engine;
 mod env;
 mod heist;
+mod jumper;
 mod leaper;
 mod maze;
 mod mazegen;
 mod miner;
 pub mod render;
 pub mod rng;
+mod roomgen;
 mod score;
 pub mod seeding;
 pub mod trace;
@@ -100,6 +108,12 @@ pub mod ids {
     pub mod bigfish {
         pub use super::super::bigfish::FISH;
     }
+    /// CaveFlyer.
+    pub mod caveflyer {
+        pub use super::super::caveflyer::{
+            CAVEWALL, ENEMY, EXHAUST, GOAL, MARKER, OBSTACLE, PLAYER_BULLET, TARGET,
+        };
+    }
     /// Chaser.
     pub mod chaser {
         pub use super::super::chaser::{
@@ -111,6 +125,13 @@ pub mod ids {
         pub use super::super::coinrun::{
             CRATE, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, GOAL, LAVA_MID, LAVA_TOP, PLAYER_JUMP,
             PLAYER_RIGHT1, PLAYER_RIGHT2, SAW, SAW2, WALL_MID, WALL_TOP,
+        };
+    }
+    /// Jumper.
+    pub mod jumper {
+        pub use super::super::jumper::{
+            CAVEWALL, CAVEWALL_TOP, GOAL, PLAYER_JUMP, PLAYER_LEFT1, PLAYER_LEFT2, PLAYER_RIGHT1,
+            PLAYER_RIGHT2, SPIKE,
         };
     }
     /// Leaper.
@@ -238,11 +259,17 @@ pub enum GameId {
     /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
     /// timeout 500).
     Leaper,
+    /// `jumper`: double-jump through a cave to the carrot past spikes (reward 10, timeout 1000).
+    Jumper,
+    /// `caveflyer`: fly a rotating ship through a cave to the goal, shooting targets (reward 10
+    /// at the goal, 3 per target destroyed, timeout 1000).
+    #[serde(rename = "caveflyer")]
+    CaveFlyer,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 7] = [
+    pub const ALL: [GameId; 9] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -250,10 +277,12 @@ impl GameId {
         GameId::Chaser,
         GameId::CoinRun,
         GameId::Leaper,
+        GameId::Jumper,
+        GameId::CaveFlyer,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -263,6 +292,8 @@ impl GameId {
             "chaser" => Ok(Self::Chaser),
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
+            "jumper" => Ok(Self::Jumper),
+            "caveflyer" => Ok(Self::CaveFlyer),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -280,6 +311,8 @@ impl GameId {
             Self::Chaser => "chaser",
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
+            Self::Jumper => "jumper",
+            Self::CaveFlyer => "caveflyer",
         }
     }
 }
@@ -380,6 +413,8 @@ enum Logic {
     Chaser(chaser::Chaser),
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
+    Jumper(jumper::Jumper),
+    CaveFlyer(caveflyer::CaveFlyer),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -435,6 +470,14 @@ impl ProcgenGame {
                 leaper::Leaper::configure(&mut engine);
                 Logic::Leaper(leaper::Leaper::default())
             }
+            GameId::Jumper => {
+                jumper::Jumper::configure(&mut engine);
+                Logic::Jumper(jumper::Jumper::default())
+            }
+            GameId::CaveFlyer => {
+                caveflyer::CaveFlyer::configure(&mut engine);
+                Logic::CaveFlyer(caveflyer::CaveFlyer)
+            }
         };
         let mut game = Self {
             options,
@@ -460,6 +503,8 @@ impl ProcgenGame {
             Logic::Chaser(_) => Logic::Chaser(Default::default()),
             Logic::CoinRun(_) => Logic::CoinRun(Default::default()),
             Logic::Leaper(_) => Logic::Leaper(Default::default()),
+            Logic::Jumper(_) => Logic::Jumper(Default::default()),
+            Logic::CaveFlyer(_) => Logic::CaveFlyer(Default::default()),
         };
         let (eng, logic) = self.parts();
         eng.reset_to_level(logic, level_seed);
@@ -475,6 +520,8 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Jumper(g) => g,
+            Logic::CaveFlyer(g) => g,
         }
     }
 
@@ -487,6 +534,8 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Jumper(g) => g,
+            Logic::CaveFlyer(g) => g,
         };
         (&mut self.engine, logic)
     }
