@@ -9,8 +9,8 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
-//! distribution modes. The state after every step matches traces recorded from the real package
+//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::StarPilot`] in the
+//! `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
 //! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
 //! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
@@ -24,8 +24,13 @@
 //! Points where the port had to read the C++ closely:
 //! - `float` state stays `f32`; mixed `float`/`double` expressions (`.9 * vx`, `sign(d) * r`,
 //!   `pow(rand01(), 1.4)`, `(x + .5) * scale`) are computed in `f64` and rounded where the C++
-//!   assigns to a `float`. `sqrt`/`floor`/`ceil` results only feed integer casts or exact sums,
-//!   so their `float`/`double` overload does not matter.
+//!   assigns to a `float`. `sqrt`/`floor`/`ceil` results in the engine only feed integer casts
+//!   or exact sums, so their `float`/`double` overload does not matter there; StarPilot's
+//!   velocities from `cos`/`sin`/`sqrt` of `float`s take the C library's `double` functions, as
+//!   its traces show (with the `float` overloads some positions differ in the 5th decimal).
+//! - `std::sort` is not stable, and StarPilot sorts its spawners by a key that ties: the port
+//!   reproduces libstdc++'s introsort (`cpp_sort`), so tied enemies enter in the real order (a
+//!   stable sort diverges from the traces).
 //! - Asset sizes (aspect ratios, theme counts) are compiled in from procgen 0.10.7's PNGs; no
 //!   image is loaded. Generated assets (`use_generated_assets`) are not supported.
 //! - The agent is entity 0 (the C++ pushes it first after every `entities.clear()`); the C++
@@ -58,6 +63,7 @@ mod art;
 mod bigfish;
 mod chaser;
 mod coinrun;
+mod cpp_sort;
 mod engine;
 mod env;
 mod heist;
@@ -69,6 +75,7 @@ pub mod render;
 pub mod rng;
 mod score;
 pub mod seeding;
+mod starpilot;
 pub mod trace;
 
 use thiserror::Error;
@@ -114,6 +121,12 @@ pub mod ids {
     /// Leaper.
     pub mod leaper {
         pub use super::super::leaper::{CAR, FINISH_LINE, LOG, ROAD, WATER};
+    }
+    /// StarPilot.
+    pub mod starpilot {
+        pub use super::super::starpilot::{
+            BULLET_PLAYER, BULLET2, BULLET3, CLOUD, FAST_FLYER, FINISH_LINE, FLYER, METEOR, TURRET,
+        };
     }
     /// Miner.
     pub mod miner {
@@ -171,12 +184,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or starpilot"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or starpilot"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -233,11 +246,15 @@ pub enum GameId {
     /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
     /// timeout 500).
     Leaper,
+    /// `starpilot`: a side-scrolling shooter (reward 1 per enemy destroyed, 10 at the finish
+    /// line of step 500, timeout 1000).
+    #[serde(rename = "starpilot")]
+    StarPilot,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 7] = [
+    pub const ALL: [GameId; 8] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -245,10 +262,11 @@ impl GameId {
         GameId::Chaser,
         GameId::CoinRun,
         GameId::Leaper,
+        GameId::StarPilot,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`).
+    /// `"coinrun"`, `"leaper"`, `"starpilot"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -258,6 +276,7 @@ impl GameId {
             "chaser" => Ok(Self::Chaser),
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
+            "starpilot" => Ok(Self::StarPilot),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -275,6 +294,7 @@ impl GameId {
             Self::Chaser => "chaser",
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
+            Self::StarPilot => "starpilot",
         }
     }
 }
@@ -375,6 +395,7 @@ enum Logic {
     Chaser(chaser::Chaser),
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
+    StarPilot(starpilot::StarPilot),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -430,6 +451,10 @@ impl ProcgenGame {
                 leaper::Leaper::configure(&mut engine);
                 Logic::Leaper(leaper::Leaper::default())
             }
+            GameId::StarPilot => {
+                starpilot::StarPilot::configure(&mut engine);
+                Logic::StarPilot(starpilot::StarPilot::default())
+            }
         };
         let mut game = Self {
             options,
@@ -451,6 +476,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::StarPilot(g) => g,
         }
     }
 
@@ -463,6 +489,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::StarPilot(g) => g,
         };
         (&mut self.engine, logic)
     }
