@@ -28,7 +28,12 @@
 //!   caveflyer's `cos`/`sin` of its `float` heading are the C `double` functions (it calls
 //!   `sincos`), `Entity::face_direction`'s `atan2` the `float` one (`atan2f`, through
 //!   `<math.h>`); both replay bit for bit against full-precision states of the real package,
-//!   while the other overloads drift by an ulp from the first step.
+//!   while the other overloads drift by an ulp from the first step. StarPilot's velocities from
+//!   `cos`/`sin`/`sqrt` of `float`s also take the C library's `double` functions, as its traces
+//!   show (with the `float` overloads some positions differ in the 5th decimal).
+//! - `std::sort` is not stable, and StarPilot sorts its spawners by a key that ties: the port
+//!   reproduces libstdc++'s introsort (`cpp_sort`), so tied enemies enter in the real order (a
+//!   stable sort diverges from the traces).
 //! - Asset sizes (aspect ratios, theme counts) are compiled in from procgen 0.10.7's PNGs; no
 //!   image is loaded. Generated assets (`use_generated_assets`) are not supported.
 //! - The agent is entity 0 (the C++ pushes it first after every `entities.clear()`); the C++
@@ -64,6 +69,7 @@ mod bigfish;
 mod caveflyer;
 mod chaser;
 mod coinrun;
+mod cpp_sort;
 mod engine;
 mod env;
 mod heist;
@@ -77,6 +83,7 @@ pub mod rng;
 mod roomgen;
 mod score;
 pub mod seeding;
+mod starpilot;
 pub mod trace;
 
 use thiserror::Error;
@@ -137,6 +144,12 @@ pub mod ids {
     /// Leaper.
     pub mod leaper {
         pub use super::super::leaper::{CAR, FINISH_LINE, LOG, ROAD, WATER};
+    }
+    /// StarPilot.
+    pub mod starpilot {
+        pub use super::super::starpilot::{
+            BULLET_PLAYER, BULLET2, BULLET3, CLOUD, FAST_FLYER, FINISH_LINE, FLYER, METEOR, TURRET,
+        };
     }
     /// Miner.
     pub mod miner {
@@ -265,11 +278,15 @@ pub enum GameId {
     /// at the goal, 3 per target destroyed, timeout 1000).
     #[serde(rename = "caveflyer")]
     CaveFlyer,
+    /// `starpilot`: a side-scrolling shooter (reward 1 per enemy destroyed, 10 at the finish
+    /// line of step 500, timeout 1000).
+    #[serde(rename = "starpilot")]
+    StarPilot,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 9] = [
+    pub const ALL: [GameId; 10] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -279,10 +296,11 @@ impl GameId {
         GameId::Leaper,
         GameId::Jumper,
         GameId::CaveFlyer,
+        GameId::StarPilot,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -294,6 +312,7 @@ impl GameId {
             "leaper" => Ok(Self::Leaper),
             "jumper" => Ok(Self::Jumper),
             "caveflyer" => Ok(Self::CaveFlyer),
+            "starpilot" => Ok(Self::StarPilot),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -313,6 +332,7 @@ impl GameId {
             Self::Leaper => "leaper",
             Self::Jumper => "jumper",
             Self::CaveFlyer => "caveflyer",
+            Self::StarPilot => "starpilot",
         }
     }
 }
@@ -415,6 +435,7 @@ enum Logic {
     Leaper(leaper::Leaper),
     Jumper(jumper::Jumper),
     CaveFlyer(caveflyer::CaveFlyer),
+    StarPilot(starpilot::StarPilot),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -478,6 +499,10 @@ impl ProcgenGame {
                 caveflyer::CaveFlyer::configure(&mut engine);
                 Logic::CaveFlyer(caveflyer::CaveFlyer)
             }
+            GameId::StarPilot => {
+                starpilot::StarPilot::configure(&mut engine);
+                Logic::StarPilot(starpilot::StarPilot::default())
+            }
         };
         let mut game = Self {
             options,
@@ -505,6 +530,7 @@ impl ProcgenGame {
             Logic::Leaper(_) => Logic::Leaper(Default::default()),
             Logic::Jumper(_) => Logic::Jumper(Default::default()),
             Logic::CaveFlyer(_) => Logic::CaveFlyer(Default::default()),
+            Logic::StarPilot(_) => Logic::StarPilot(Default::default()),
         };
         let (eng, logic) = self.parts();
         eng.reset_to_level(logic, level_seed);
@@ -522,6 +548,7 @@ impl ProcgenGame {
             Logic::Leaper(g) => g,
             Logic::Jumper(g) => g,
             Logic::CaveFlyer(g) => g,
+            Logic::StarPilot(g) => g,
         }
     }
 
@@ -536,6 +563,7 @@ impl ProcgenGame {
             Logic::Leaper(g) => g,
             Logic::Jumper(g) => g,
             Logic::CaveFlyer(g) => g,
+            Logic::StarPilot(g) => g,
         };
         (&mut self.engine, logic)
     }

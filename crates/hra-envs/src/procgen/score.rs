@@ -51,6 +51,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::Jumper, Hard) => (1.0, 10.0),
         (GameId::CaveFlyer, Easy) => (3.5, 12.0),
         (GameId::CaveFlyer, Hard) => (2.0, 13.4),
+        (GameId::StarPilot, Easy) => (2.5, 64.0),
+        (GameId::StarPilot, Hard) => (1.5, 35.0),
     };
     ScoreRange { min, max }
 }
