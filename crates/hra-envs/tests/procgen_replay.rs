@@ -87,6 +87,11 @@ fn leaper_traces_replay_exactly() {
 }
 
 #[test]
+fn climber_traces_replay_exactly() {
+    check_game(GameId::Climber);
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
     let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json"))).unwrap();
     assert!(report.is_exact(), "{report}");

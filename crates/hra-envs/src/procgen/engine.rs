@@ -181,6 +181,8 @@ pub struct Entity {
     pub grow_rate: f32,
     /// Opacity factor per step.
     pub alpha_decay: f32,
+    /// Climber: the x an enemy spawned at, the centre of its patrol.
+    pub climber_spawn_x: f32,
 }
 
 impl Entity {
@@ -222,6 +224,7 @@ impl Entity {
             theta: -100.0,
             grow_rate,
             alpha_decay,
+            climber_spawn_x: 0.0,
         }
     }
 

@@ -9,10 +9,10 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
-//! distribution modes. The state after every step matches traces recorded from the real package
-//! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
-//! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
+//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::Climber`] in the
+//! `easy` and `hard` distribution modes. The state after every step matches traces recorded from
+//! the real package (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's
+//! traces of miner, chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
 //! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
 //! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
@@ -57,6 +57,7 @@
 mod art;
 mod bigfish;
 mod chaser;
+mod climber;
 mod coinrun;
 mod engine;
 mod env;
@@ -109,6 +110,13 @@ pub mod ids {
         pub use super::super::coinrun::{
             CRATE, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, GOAL, LAVA_MID, LAVA_TOP, PLAYER_JUMP,
             PLAYER_RIGHT1, PLAYER_RIGHT2, SAW, SAW2, WALL_MID, WALL_TOP,
+        };
+    }
+    /// Climber.
+    pub mod climber {
+        pub use super::super::climber::{
+            COIN, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, PLAYER_JUMP, PLAYER_RIGHT1, PLAYER_RIGHT2,
+            WALL_MID, WALL_TOP,
         };
     }
     /// Leaper.
@@ -171,12 +179,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or climber"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or climber"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -233,11 +241,14 @@ pub enum GameId {
     /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
     /// timeout 500).
     Leaper,
+    /// `climber`: climb a tower of platforms collecting coins past patrolling enemies (reward 1
+    /// per coin, 10 more when all are collected, timeout 1000).
+    Climber,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 7] = [
+    pub const ALL: [GameId; 8] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -245,10 +256,11 @@ impl GameId {
         GameId::Chaser,
         GameId::CoinRun,
         GameId::Leaper,
+        GameId::Climber,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`).
+    /// `"coinrun"`, `"leaper"`, `"climber"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -258,6 +270,7 @@ impl GameId {
             "chaser" => Ok(Self::Chaser),
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
+            "climber" => Ok(Self::Climber),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -275,6 +288,7 @@ impl GameId {
             Self::Chaser => "chaser",
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
+            Self::Climber => "climber",
         }
     }
 }
@@ -375,6 +389,7 @@ enum Logic {
     Chaser(chaser::Chaser),
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
+    Climber(climber::Climber),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -430,6 +445,10 @@ impl ProcgenGame {
                 leaper::Leaper::configure(&mut engine);
                 Logic::Leaper(leaper::Leaper::default())
             }
+            GameId::Climber => {
+                climber::Climber::configure(&mut engine);
+                Logic::Climber(climber::Climber::default())
+            }
         };
         let mut game = Self {
             options,
@@ -451,6 +470,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Climber(g) => g,
         }
     }
 
@@ -463,6 +483,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Climber(g) => g,
         };
         (&mut self.engine, logic)
     }
