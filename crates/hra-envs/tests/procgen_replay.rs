@@ -92,6 +92,11 @@ fn climber_traces_replay_exactly() {
 }
 
 #[test]
+fn ninja_traces_replay_exactly() {
+    check_game(GameId::Ninja);
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
     let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json"))).unwrap();
     assert!(report.is_exact(), "{report}");
@@ -132,10 +137,10 @@ fn a_trace_of_another_game_is_an_error() {
     assert!(err.to_string().contains("maze") && err.to_string().contains("heist"));
 
     // a real procgen game that is not ported
-    let ninja = maze.replacen("\"game\":\"maze\"", "\"game\":\"ninja\"", 1);
+    let plunder = maze.replacen("\"game\":\"maze\"", "\"game\":\"plunder\"", 1);
     assert_eq!(
-        replay_trace(&ninja).unwrap_err(),
-        ProcgenError::UnsupportedGame("ninja".into())
+        replay_trace(&plunder).unwrap_err(),
+        ProcgenError::UnsupportedGame("plunder".into())
     );
     let nonsense = maze.replacen("\"game\":\"maze\"", "\"game\":\"mase\"", 1);
     assert_eq!(

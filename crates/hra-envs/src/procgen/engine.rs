@@ -320,6 +320,10 @@ pub(crate) trait GameLogic {
     ) -> bool {
         self.is_blocked(eng, src, eng.entities[target].kind, is_horizontal)
     }
+    /// Called by `sub_step` right after the four corner `is_blocked` tests of the mover `src`,
+    /// before anything reads its velocity: where a game's C++ `is_blocked` changes the mover
+    /// (ninja's throwing stars stop at walls), `is_blocked` records it and this applies it.
+    fn after_grid_block_test(&mut self, _eng: &mut Engine, _src: usize) {}
     fn will_reflect(&self, _src: i32, _target: i32) -> bool {
         false
     }
@@ -1074,6 +1078,7 @@ impl Engine {
                 reflect = reflect || logic.will_reflect(okind, t);
             }
         }
+        logic.after_grid_block_test(self, oi);
 
         if reflect {
             let o = &mut self.entities[oi];

@@ -8,14 +8,14 @@
 //! per-step random int, grid and entity movement with collisions, and every random draw a level
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
-//! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::Climber`] in the
-//! `easy` and `hard` distribution modes. The state after every step matches traces recorded from
-//! the real package (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's
-//! traces of miner, chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
-//! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
-//! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
-//! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
+//! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`], [`GameId::Chaser`],
+//! [`GameId::CoinRun`], [`GameId::Leaper`], [`GameId::Climber`] and [`GameId::Ninja`] in the `easy`
+//! and `hard` distribution modes. The state after every step matches traces recorded from the real
+//! package (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of
+//! miner, chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser
+//! and leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`.
+//! [`render`] draws the 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs),
+//! and [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
 //!
 //! Procgen's options that this port fixes to the gym3 defaults: `use_backgrounds = true`,
 //! `restrict_themes = false`, `use_monochrome_assets = false`, `use_generated_assets = false`,
@@ -40,6 +40,10 @@
 //!   heading instead (the no-dead-end mazes never get there).
 //! - CoinRun's crate test (`is_blocked_ents`) looks at the agent whoever the mover is, and
 //!   Leaper's `rand_sign() * randrange(..)` draws the sign first, both as the traces confirm.
+//! - Climber draws an enemy's height and velocity inside one `add_entity(..)` argument list; the
+//!   released build evaluates the arguments right to left (velocity first), as the traces confirm.
+//! - Ninja's `is_blocked` stops a throwing star that meets a wall (a side effect on the mover);
+//!   the port applies it right after the blocking test, before the star's velocity is read again.
 //!
 //! ```
 //! use hra_envs::procgen::{DistributionMode, GameId, ProcgenGame, ProcgenOptions};
@@ -66,6 +70,7 @@ mod leaper;
 mod maze;
 mod mazegen;
 mod miner;
+mod ninja;
 pub mod render;
 pub mod rng;
 mod score;
@@ -123,6 +128,12 @@ pub mod ids {
     pub mod leaper {
         pub use super::super::leaper::{CAR, FINISH_LINE, LOG, ROAD, WATER};
     }
+    /// Ninja.
+    pub mod ninja {
+        pub use super::super::ninja::{
+            BOMB, FIRE, GOAL, PLAYER_JUMP, PLAYER_RIGHT1, PLAYER_RIGHT2, THROWING_STAR, WALL_MID,
+        };
+    }
     /// Miner.
     pub mod miner {
         pub use super::super::miner::{
@@ -179,12 +190,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or climber"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper, climber or ninja"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or climber"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper, climber or ninja"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -244,11 +255,14 @@ pub enum GameId {
     /// `climber`: climb a tower of platforms collecting coins past patrolling enemies (reward 1
     /// per coin, 10 more when all are collected, timeout 1000).
     Climber,
+    /// `ninja`: a platformer with charged jumps and throwing stars; reach the mushroom past bombs
+    /// and fire (reward 10, timeout 1000).
+    Ninja,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 8] = [
+    pub const ALL: [GameId; 9] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -257,10 +271,11 @@ impl GameId {
         GameId::CoinRun,
         GameId::Leaper,
         GameId::Climber,
+        GameId::Ninja,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"climber"`).
+    /// `"coinrun"`, `"leaper"`, `"climber"`, `"ninja"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -271,6 +286,7 @@ impl GameId {
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
             "climber" => Ok(Self::Climber),
+            "ninja" => Ok(Self::Ninja),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -289,6 +305,7 @@ impl GameId {
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
             Self::Climber => "climber",
+            Self::Ninja => "ninja",
         }
     }
 }
@@ -390,6 +407,7 @@ enum Logic {
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
     Climber(climber::Climber),
+    Ninja(ninja::Ninja),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -449,6 +467,10 @@ impl ProcgenGame {
                 climber::Climber::configure(&mut engine);
                 Logic::Climber(climber::Climber::default())
             }
+            GameId::Ninja => {
+                ninja::Ninja::configure(&mut engine);
+                Logic::Ninja(ninja::Ninja::default())
+            }
         };
         let mut game = Self {
             options,
@@ -471,6 +493,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::Climber(g) => g,
+            Logic::Ninja(g) => g,
         }
     }
 
@@ -484,6 +507,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::Climber(g) => g,
+            Logic::Ninja(g) => g,
         };
         (&mut self.engine, logic)
     }
@@ -576,7 +600,8 @@ impl ProcgenGame {
         self.engine.bg_pct_x
     }
 
-    /// Whether the view is centred on the agent (false in all ported games and modes).
+    /// Whether the view follows the agent (procgen's default; the platformers coinrun, climber
+    /// and ninja keep it, the other ported games turn it off).
     pub fn center_agent(&self) -> bool {
         self.engine.center_agent
     }

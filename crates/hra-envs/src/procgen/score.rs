@@ -49,6 +49,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::Leaper, Hard) => (1.5, 10.0),
         (GameId::Climber, Easy) => (2.0, 12.6),
         (GameId::Climber, Hard) => (1.0, 12.6),
+        (GameId::Ninja, Easy) => (3.5, 10.0),
+        (GameId::Ninja, Hard) => (2.0, 10.0),
     };
     ScoreRange { min, max }
 }
