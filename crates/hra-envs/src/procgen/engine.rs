@@ -183,6 +183,8 @@ pub struct Entity {
     pub grow_rate: f32,
     /// Opacity factor per step.
     pub alpha_decay: f32,
+    /// Climber: the x an enemy spawned at, the centre of its patrol.
+    pub climber_spawn_x: f32,
 }
 
 impl Entity {
@@ -224,6 +226,7 @@ impl Entity {
             theta: -100.0,
             grow_rate,
             alpha_decay,
+            climber_spawn_x: 0.0,
         }
     }
 
@@ -321,6 +324,10 @@ pub(crate) trait GameLogic {
     ) -> bool {
         self.is_blocked(eng, src, eng.entities[target].kind, is_horizontal)
     }
+    /// Called by `sub_step` right after the four corner `is_blocked` tests of the mover `src`,
+    /// before anything reads its velocity: where a game's C++ `is_blocked` changes the mover
+    /// (ninja's throwing stars stop at walls), `is_blocked` records it and this applies it.
+    fn after_grid_block_test(&mut self, _eng: &mut Engine, _src: usize) {}
     fn will_reflect(&self, _src: i32, _target: i32) -> bool {
         false
     }
@@ -1094,6 +1101,7 @@ impl Engine {
                 reflect = reflect || logic.will_reflect(okind, t);
             }
         }
+        logic.after_grid_block_test(self, oi);
 
         if reflect {
             let o = &mut self.entities[oi];

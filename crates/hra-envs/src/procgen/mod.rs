@@ -50,6 +50,10 @@
 //!   heading instead (the no-dead-end mazes never get there).
 //! - CoinRun's crate test (`is_blocked_ents`) looks at the agent whoever the mover is, and
 //!   Leaper's `rand_sign() * randrange(..)` draws the sign first, both as the traces confirm.
+//! - Climber draws an enemy's height and velocity inside one `add_entity(..)` argument list; the
+//!   released build evaluates the arguments right to left (velocity first), as the traces confirm.
+//! - Ninja's `is_blocked` stops a throwing star that meets a wall (a side effect on the mover);
+//!   the port applies it right after the blocking test, before the star's velocity is read again.
 //!
 //! ```
 //! use hra_envs::procgen::{DistributionMode, GameId, ProcgenGame, ProcgenOptions};
@@ -68,6 +72,7 @@ mod art;
 mod bigfish;
 mod caveflyer;
 mod chaser;
+mod climber;
 mod coinrun;
 mod cpp_sort;
 mod engine;
@@ -78,6 +83,7 @@ mod leaper;
 mod maze;
 mod mazegen;
 mod miner;
+mod ninja;
 pub mod render;
 pub mod rng;
 mod roomgen;
@@ -155,6 +161,19 @@ pub mod ids {
     pub mod miner {
         pub use super::super::miner::{
             BOULDER, DIAMOND, DIRT, ENEMY, EXIT, MOVING_BOULDER, MOVING_DIAMOND, OOB_WALL,
+        };
+    }
+    /// Climber.
+    pub mod climber {
+        pub use super::super::climber::{
+            COIN, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, PLAYER_JUMP, PLAYER_RIGHT1, PLAYER_RIGHT2,
+            WALL_MID, WALL_TOP,
+        };
+    }
+    /// Ninja.
+    pub mod ninja {
+        pub use super::super::ninja::{
+            BOMB, FIRE, GOAL, PLAYER_JUMP, PLAYER_RIGHT1, PLAYER_RIGHT2, THROWING_STAR, WALL_MID,
         };
     }
 }
@@ -282,11 +301,17 @@ pub enum GameId {
     /// line of step 500, timeout 1000).
     #[serde(rename = "starpilot")]
     StarPilot,
+    /// `climber`: climb a tower of platforms collecting coins past patrolling enemies (reward 1
+    /// per coin, 10 more when all are collected, timeout 1000).
+    Climber,
+    /// `ninja`: a platformer with charged jumps and throwing stars; reach the mushroom past bombs
+    /// and fire (reward 10, timeout 1000).
+    Ninja,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 10] = [
+    pub const ALL: [GameId; 12] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -297,10 +322,12 @@ impl GameId {
         GameId::Jumper,
         GameId::CaveFlyer,
         GameId::StarPilot,
+        GameId::Climber,
+        GameId::Ninja,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`, `"climber"`, `"ninja"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -313,6 +340,8 @@ impl GameId {
             "jumper" => Ok(Self::Jumper),
             "caveflyer" => Ok(Self::CaveFlyer),
             "starpilot" => Ok(Self::StarPilot),
+            "climber" => Ok(Self::Climber),
+            "ninja" => Ok(Self::Ninja),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -333,6 +362,8 @@ impl GameId {
             Self::Jumper => "jumper",
             Self::CaveFlyer => "caveflyer",
             Self::StarPilot => "starpilot",
+            Self::Climber => "climber",
+            Self::Ninja => "ninja",
         }
     }
 }
@@ -436,6 +467,8 @@ enum Logic {
     Jumper(jumper::Jumper),
     CaveFlyer(caveflyer::CaveFlyer),
     StarPilot(starpilot::StarPilot),
+    Climber(climber::Climber),
+    Ninja(ninja::Ninja),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -503,6 +536,14 @@ impl ProcgenGame {
                 starpilot::StarPilot::configure(&mut engine);
                 Logic::StarPilot(starpilot::StarPilot::default())
             }
+            GameId::Climber => {
+                climber::Climber::configure(&mut engine);
+                Logic::Climber(climber::Climber::default())
+            }
+            GameId::Ninja => {
+                ninja::Ninja::configure(&mut engine);
+                Logic::Ninja(ninja::Ninja::default())
+            }
         };
         let mut game = Self {
             options,
@@ -531,6 +572,8 @@ impl ProcgenGame {
             Logic::Jumper(_) => Logic::Jumper(Default::default()),
             Logic::CaveFlyer(_) => Logic::CaveFlyer(Default::default()),
             Logic::StarPilot(_) => Logic::StarPilot(Default::default()),
+            Logic::Climber(_) => Logic::Climber(Default::default()),
+            Logic::Ninja(_) => Logic::Ninja(Default::default()),
         };
         let (eng, logic) = self.parts();
         eng.reset_to_level(logic, level_seed);
@@ -549,6 +592,8 @@ impl ProcgenGame {
             Logic::Jumper(g) => g,
             Logic::CaveFlyer(g) => g,
             Logic::StarPilot(g) => g,
+            Logic::Climber(g) => g,
+            Logic::Ninja(g) => g,
         }
     }
 
@@ -564,6 +609,8 @@ impl ProcgenGame {
             Logic::Jumper(g) => g,
             Logic::CaveFlyer(g) => g,
             Logic::StarPilot(g) => g,
+            Logic::Climber(g) => g,
+            Logic::Ninja(g) => g,
         };
         (&mut self.engine, logic)
     }
@@ -657,7 +704,7 @@ impl ProcgenGame {
     }
 
     /// Whether the view follows the agent (procgen's `center_agent`: true unless the game's
-    /// `game_reset` clears it; coinrun keeps it).
+    /// `game_reset` clears it; the platformers such as coinrun, climber and ninja keep it).
     pub fn center_agent(&self) -> bool {
         self.engine.center_agent
     }
