@@ -87,6 +87,11 @@ fn leaper_traces_replay_exactly() {
 }
 
 #[test]
+fn fruitbot_traces_replay_exactly() {
+    check_game(GameId::FruitBot);
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
     let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json"))).unwrap();
     assert!(report.is_exact(), "{report}");
@@ -267,7 +272,12 @@ fn fuzz(game: GameId, mode: DistributionMode, steps: usize, seed: u64) {
     let mut episodes = 0;
     for _ in 0..steps {
         let (reward, first) = env.act((mix.next() % NUM_ACTIONS as u64) as usize);
-        assert!(reward.is_finite() && reward >= 0.0);
+        assert!(reward.is_finite());
+        // fruitbot's food costs 4 (`PENALTY`); every other ported game's rewards are positive
+        assert!(
+            reward >= 0.0 || game == GameId::FruitBot,
+            "{game}: reward {reward}"
+        );
         episodes += usize::from(first);
         let g = env.grid();
         assert_eq!((g.width(), g.height()), (w, h), "{game}: grid size changed");
@@ -336,6 +346,33 @@ fn random_play_keeps_invariants_long() {
             }
         }
     }
+}
+
+/// Traces of the real procgen 0.10.7 played by a scripted policy that reads the state, for
+/// rules random actions never reach (`tests/data/procgen/scripted/README.md`).
+#[test]
+fn scripted_traces_replay_exactly() {
+    let dir = data_dir().join("scripted");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/data/procgen/scripted exists")
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    assert!(!files.is_empty());
+    let mut failed = Vec::new();
+    for path in &files {
+        let report = replay_trace(&read(path)).unwrap();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        println!("{name}: {report}");
+        if !report.is_exact() {
+            for m in report.mismatches.iter().take(10) {
+                println!("    {m}");
+            }
+            failed.push(name);
+        }
+    }
+    assert!(failed.is_empty(), "traces with mismatches: {failed:?}");
 }
 
 /// Hard mode of miner, chaser and leaper, recorded from a rebuild of procgen 0.10.7

@@ -9,9 +9,10 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
-//! distribution modes. The state after every step matches traces recorded from the real package
-//! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
+//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::FruitBot`] in the
+//! `easy` and `hard` distribution modes. The state after every step matches traces recorded
+//! from the real package (`tests/data/procgen/`, checked by [`replay_trace`]); the real
+//! package's traces of miner,
 //! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
 //! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
@@ -60,6 +61,7 @@ mod chaser;
 mod coinrun;
 mod engine;
 mod env;
+mod fruitbot;
 mod heist;
 mod leaper;
 mod maze;
@@ -109,6 +111,13 @@ pub mod ids {
         pub use super::super::coinrun::{
             CRATE, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, GOAL, LAVA_MID, LAVA_TOP, PLAYER_JUMP,
             PLAYER_RIGHT1, PLAYER_RIGHT2, SAW, SAW2, WALL_MID, WALL_TOP,
+        };
+    }
+    /// FruitBot.
+    pub mod fruitbot {
+        pub use super::super::fruitbot::{
+            BAD_OBJ, BARRIER, GOOD_OBJ, LOCK, LOCKED_DOOR, OUT_OF_BOUNDS_WALL, PLAYER_BULLET,
+            PRESENT,
         };
     }
     /// Leaper.
@@ -171,12 +180,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or fruitbot"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or fruitbot"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -233,11 +242,15 @@ pub enum GameId {
     /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
     /// timeout 500).
     Leaper,
+    /// `fruitbot`: steer up through gaps in walls, collecting fruit and avoiding food (1 per
+    /// fruit, -4 per food, 10 at the presents at the top, timeout 1000).
+    #[serde(rename = "fruitbot")]
+    FruitBot,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 7] = [
+    pub const ALL: [GameId; 8] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -245,10 +258,11 @@ impl GameId {
         GameId::Chaser,
         GameId::CoinRun,
         GameId::Leaper,
+        GameId::FruitBot,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`).
+    /// `"coinrun"`, `"leaper"`, `"fruitbot"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -258,6 +272,7 @@ impl GameId {
             "chaser" => Ok(Self::Chaser),
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
+            "fruitbot" => Ok(Self::FruitBot),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -275,6 +290,7 @@ impl GameId {
             Self::Chaser => "chaser",
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
+            Self::FruitBot => "fruitbot",
         }
     }
 }
@@ -375,6 +391,7 @@ enum Logic {
     Chaser(chaser::Chaser),
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
+    FruitBot(fruitbot::FruitBot),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -430,6 +447,10 @@ impl ProcgenGame {
                 leaper::Leaper::configure(&mut engine);
                 Logic::Leaper(leaper::Leaper::default())
             }
+            GameId::FruitBot => {
+                fruitbot::FruitBot::configure(&mut engine);
+                Logic::FruitBot(fruitbot::FruitBot::default())
+            }
         };
         let mut game = Self {
             options,
@@ -451,6 +472,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::FruitBot(g) => g,
         }
     }
 
@@ -463,6 +485,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::FruitBot(g) => g,
         };
         (&mut self.engine, logic)
     }

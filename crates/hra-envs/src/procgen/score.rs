@@ -47,6 +47,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::CoinRun, Hard) => (5.0, 10.0),
         (GameId::Leaper, Easy) => (3.0, 10.0),
         (GameId::Leaper, Hard) => (1.5, 10.0),
+        (GameId::FruitBot, Easy) => (-1.5, 32.4),
+        (GameId::FruitBot, Hard) => (-0.5, 27.2),
     };
     ScoreRange { min, max }
 }
