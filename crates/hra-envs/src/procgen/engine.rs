@@ -53,6 +53,8 @@ pub(crate) const WATER_BACKGROUNDS: i32 = 7;
 /// `platform_backgrounds` of `resources.cpp` (miner, coinrun): 49 platform images followed by
 /// the 13 space backgrounds.
 pub(crate) const PLATFORM_BACKGROUNDS: i32 = 62;
+/// `water_surface_backgrounds` of `resources.cpp` (plunder): the first four water images.
+pub(crate) const WATER_SURFACE_BACKGROUNDS: i32 = 4;
 /// `topdown_simple_backgrounds` of `resources.cpp` (chaser).
 pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: i32 = 1;
 
@@ -804,6 +806,21 @@ impl Engine {
         let e = &self.entities[idx];
         let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
         let e = &mut self.entities[idx];
+        if match_width {
+            e.ry = e.rx / ar;
+        } else {
+            e.rx = e.ry * ar;
+        }
+    }
+
+    /// [`Engine::match_aspect_ratio`] for an entity not (yet) in the list.
+    pub fn match_aspect_ratio_of<L: GameLogic + ?Sized>(
+        &self,
+        logic: &L,
+        e: &mut Entity,
+        match_width: bool,
+    ) {
+        let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
         if match_width {
             e.ry = e.rx / ar;
         } else {

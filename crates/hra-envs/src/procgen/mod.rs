@@ -9,14 +9,14 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::FruitBot`] in the
-//! `easy` and `hard` distribution modes. The state after every step matches traces recorded
-//! from the real package (`tests/data/procgen/`, checked by [`replay_trace`]); the real
-//! package's traces of miner,
-//! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
-//! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
-//! 64 × 64 RGB observation with procgen's geometry and our own art (no PNGs), and
-//! [`ProcgenEnv`] plays a game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
+//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`], [`GameId::FruitBot`] and
+//! [`GameId::Plunder`] in the `easy` and `hard` distribution modes. The state after every step
+//! matches traces recorded from the real package (`tests/data/procgen/`, checked by
+//! [`replay_trace`]); the real package's traces of miner, chaser, coinrun and leaper are of the
+//! `easy` mode only; `hard` traces of miner, chaser and leaper recorded from a rebuild of
+//! procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the 64 × 64 RGB
+//! observation with procgen's geometry and our own art (no PNGs), and [`ProcgenEnv`] plays a
+//! game as an hra `Env` (ids `procgen-<game>-v0` / `-hard-v0`).
 //!
 //! Procgen's options that this port fixes to the gym3 defaults: `use_backgrounds = true`,
 //! `restrict_themes = false`, `use_monochrome_assets = false`, `use_generated_assets = false`,
@@ -67,6 +67,7 @@ mod leaper;
 mod maze;
 mod mazegen;
 mod miner;
+mod plunder;
 pub mod render;
 pub mod rng;
 mod score;
@@ -124,6 +125,12 @@ pub mod ids {
     pub mod leaper {
         pub use super::super::leaper::{CAR, FINISH_LINE, LOG, ROAD, WATER};
     }
+    /// Plunder.
+    pub mod plunder {
+        pub use super::super::plunder::{
+            PANEL, PLAYER_BULLET, SHIP, TARGET_BACKGROUND, TARGET_LEGEND,
+        };
+    }
     /// Miner.
     pub mod miner {
         pub use super::super::miner::{
@@ -180,12 +187,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or fruitbot"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper, fruitbot or plunder"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or fruitbot"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper, fruitbot or plunder"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -246,11 +253,14 @@ pub enum GameId {
     /// fruit, -4 per food, 10 at the presents at the top, timeout 1000).
     #[serde(rename = "fruitbot")]
     FruitBot,
+    /// `plunder`: fire cannonballs at the ships of the legend's colour before the ammunition
+    /// runs out (1 per target ship, 10 at 20 hit, timeout 4000).
+    Plunder,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 8] = [
+    pub const ALL: [GameId; 9] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -259,10 +269,11 @@ impl GameId {
         GameId::CoinRun,
         GameId::Leaper,
         GameId::FruitBot,
+        GameId::Plunder,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"fruitbot"`).
+    /// `"coinrun"`, `"leaper"`, `"fruitbot"`, `"plunder"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -273,6 +284,7 @@ impl GameId {
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
             "fruitbot" => Ok(Self::FruitBot),
+            "plunder" => Ok(Self::Plunder),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -291,6 +303,7 @@ impl GameId {
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
             Self::FruitBot => "fruitbot",
+            Self::Plunder => "plunder",
         }
     }
 }
@@ -392,6 +405,7 @@ enum Logic {
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
     FruitBot(fruitbot::FruitBot),
+    Plunder(plunder::Plunder),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -451,6 +465,10 @@ impl ProcgenGame {
                 fruitbot::FruitBot::configure(&mut engine);
                 Logic::FruitBot(fruitbot::FruitBot::default())
             }
+            GameId::Plunder => {
+                plunder::Plunder::configure(&mut engine);
+                Logic::Plunder(plunder::Plunder::default())
+            }
         };
         let mut game = Self {
             options,
@@ -473,6 +491,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::FruitBot(g) => g,
+            Logic::Plunder(g) => g,
         }
     }
 
@@ -486,6 +505,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::FruitBot(g) => g,
+            Logic::Plunder(g) => g,
         };
         (&mut self.engine, logic)
     }

@@ -49,6 +49,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::Leaper, Hard) => (1.5, 10.0),
         (GameId::FruitBot, Easy) => (-1.5, 32.4),
         (GameId::FruitBot, Hard) => (-0.5, 27.2),
+        (GameId::Plunder, Easy) => (4.5, 30.0),
+        (GameId::Plunder, Hard) => (3.0, 30.0),
     };
     ScoreRange { min, max }
 }

@@ -87,7 +87,27 @@ def fruitbot_policy(d, rng):
     if tx < ax - 0.15: return 1
     return 4 if rng.rand() < 0.7 else 9
 
-POLICIES = {'fruitbot': fruitbot_policy}
+def plunder_policy(d, rng):
+    ents = d['entities']; a = ents[0]
+    ax, ay = a['x'], a['y']
+    if rng.rand() < 0.1:
+        return int(rng.randint(0, 15))
+    legend = [e for e in ents if e['type'] == 2][0]
+    best = None
+    for e in ents:
+        if e['type'] == 7 and e['image_theme'] == legend['image_theme']:
+            # where the ship will be when a cannonball (vy = 1) fired now reaches its row
+            px = e['x'] + e['vx'] * (e['y'] - ay)
+            if 0 < px < d['main_width'] and (best is None or abs(px - ax) < abs(best - ax)):
+                best = px
+    if best is None:
+        return 4
+    if abs(best - ax) < 0.3:
+        # one cannonball in flight at a time
+        return 4 if any(e['type'] == 1 for e in ents) else 9
+    return 7 if best > ax else 1
+
+POLICIES = {'fruitbot': fruitbot_policy, 'plunder': plunder_policy}
 
 def trace(game, level_seed, steps, mode, num_levels, rand_seed, action_seed, max_episodes):
     env = ProcgenGym3Env(num=1, env_name=game, num_levels=num_levels, start_level=level_seed,
