@@ -53,6 +53,8 @@ pub(crate) const WATER_BACKGROUNDS: i32 = 7;
 /// `platform_backgrounds` of `resources.cpp` (miner, coinrun): 49 platform images followed by
 /// the 13 space backgrounds.
 pub(crate) const PLATFORM_BACKGROUNDS: i32 = 62;
+/// `water_surface_backgrounds` of `resources.cpp` (plunder): the first four water images.
+pub(crate) const WATER_SURFACE_BACKGROUNDS: i32 = 4;
 /// `topdown_simple_backgrounds` of `resources.cpp` (chaser).
 pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: i32 = 1;
 /// `space_backgrounds` of `resources.cpp` (caveflyer).

@@ -77,6 +77,7 @@ mod coinrun;
 mod cpp_sort;
 mod engine;
 mod env;
+mod fruitbot;
 mod heist;
 mod jumper;
 mod leaper;
@@ -84,6 +85,7 @@ mod maze;
 mod mazegen;
 mod miner;
 mod ninja;
+mod plunder;
 pub mod render;
 pub mod rng;
 mod roomgen;
@@ -174,6 +176,19 @@ pub mod ids {
     pub mod ninja {
         pub use super::super::ninja::{
             BOMB, FIRE, GOAL, PLAYER_JUMP, PLAYER_RIGHT1, PLAYER_RIGHT2, THROWING_STAR, WALL_MID,
+        };
+    }
+    /// FruitBot.
+    pub mod fruitbot {
+        pub use super::super::fruitbot::{
+            BAD_OBJ, BARRIER, GOOD_OBJ, LOCK, LOCKED_DOOR, OUT_OF_BOUNDS_WALL, PLAYER_BULLET,
+            PRESENT,
+        };
+    }
+    /// Plunder.
+    pub mod plunder {
+        pub use super::super::plunder::{
+            PANEL, PLAYER_BULLET, SHIP, TARGET_BACKGROUND, TARGET_LEGEND,
         };
     }
 }
@@ -307,11 +322,18 @@ pub enum GameId {
     /// `ninja`: a platformer with charged jumps and throwing stars; reach the mushroom past bombs
     /// and fire (reward 10, timeout 1000).
     Ninja,
+    /// `fruitbot`: steer up through gaps in walls, collecting fruit and avoiding food (1 per
+    /// fruit, -4 per food, 10 at the presents at the top, timeout 1000).
+    #[serde(rename = "fruitbot")]
+    FruitBot,
+    /// `plunder`: fire cannonballs at the ships of the legend's colour before the ammunition
+    /// runs out (1 per target ship, 10 at 20 hit, timeout 4000).
+    Plunder,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 12] = [
+    pub const ALL: [GameId; 14] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -324,10 +346,12 @@ impl GameId {
         GameId::StarPilot,
         GameId::Climber,
         GameId::Ninja,
+        GameId::FruitBot,
+        GameId::Plunder,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`, `"climber"`, `"ninja"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`, `"climber"`, `"ninja"`, `"fruitbot"`, `"plunder"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -342,6 +366,8 @@ impl GameId {
             "starpilot" => Ok(Self::StarPilot),
             "climber" => Ok(Self::Climber),
             "ninja" => Ok(Self::Ninja),
+            "fruitbot" => Ok(Self::FruitBot),
+            "plunder" => Ok(Self::Plunder),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -364,6 +390,8 @@ impl GameId {
             Self::StarPilot => "starpilot",
             Self::Climber => "climber",
             Self::Ninja => "ninja",
+            Self::FruitBot => "fruitbot",
+            Self::Plunder => "plunder",
         }
     }
 }
@@ -469,6 +497,8 @@ enum Logic {
     StarPilot(starpilot::StarPilot),
     Climber(climber::Climber),
     Ninja(ninja::Ninja),
+    FruitBot(fruitbot::FruitBot),
+    Plunder(plunder::Plunder),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -544,6 +574,14 @@ impl ProcgenGame {
                 ninja::Ninja::configure(&mut engine);
                 Logic::Ninja(ninja::Ninja::default())
             }
+            GameId::FruitBot => {
+                fruitbot::FruitBot::configure(&mut engine);
+                Logic::FruitBot(fruitbot::FruitBot::default())
+            }
+            GameId::Plunder => {
+                plunder::Plunder::configure(&mut engine);
+                Logic::Plunder(plunder::Plunder::default())
+            }
         };
         let mut game = Self {
             options,
@@ -574,6 +612,8 @@ impl ProcgenGame {
             Logic::StarPilot(_) => Logic::StarPilot(Default::default()),
             Logic::Climber(_) => Logic::Climber(Default::default()),
             Logic::Ninja(_) => Logic::Ninja(Default::default()),
+            Logic::FruitBot(_) => Logic::FruitBot(Default::default()),
+            Logic::Plunder(_) => Logic::Plunder(Default::default()),
         };
         let (eng, logic) = self.parts();
         eng.reset_to_level(logic, level_seed);
@@ -594,6 +634,8 @@ impl ProcgenGame {
             Logic::StarPilot(g) => g,
             Logic::Climber(g) => g,
             Logic::Ninja(g) => g,
+            Logic::FruitBot(g) => g,
+            Logic::Plunder(g) => g,
         }
     }
 
@@ -611,6 +653,8 @@ impl ProcgenGame {
             Logic::StarPilot(g) => g,
             Logic::Climber(g) => g,
             Logic::Ninja(g) => g,
+            Logic::FruitBot(g) => g,
+            Logic::Plunder(g) => g,
         };
         (&mut self.engine, logic)
     }

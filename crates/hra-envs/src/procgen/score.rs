@@ -57,6 +57,10 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::Climber, Hard) => (1.0, 12.6),
         (GameId::Ninja, Easy) => (3.5, 10.0),
         (GameId::Ninja, Hard) => (2.0, 10.0),
+        (GameId::FruitBot, Easy) => (-1.5, 32.4),
+        (GameId::FruitBot, Hard) => (-0.5, 27.2),
+        (GameId::Plunder, Easy) => (4.5, 30.0),
+        (GameId::Plunder, Hard) => (3.0, 30.0),
     };
     ScoreRange { min, max }
 }
