@@ -87,6 +87,11 @@ fn leaper_traces_replay_exactly() {
 }
 
 #[test]
+fn dodgeball_traces_replay_exactly() {
+    check_game(GameId::Dodgeball);
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
     let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json"))).unwrap();
     assert!(report.is_exact(), "{report}");

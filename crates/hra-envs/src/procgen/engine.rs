@@ -745,7 +745,8 @@ impl Engine {
         self.entities.iter().rposition(|e| e.kind == kind)
     }
 
-    fn erase_if_needed(&mut self) {
+    /// `erase_if_needed`: removes the entities marked for erasure or out of the world.
+    pub fn erase_if_needed(&mut self) {
         for i in (0..self.entities.len()).rev() {
             let e = &self.entities[i];
             if e.will_erase || (e.auto_erase && self.is_out_of_bounds(e)) {

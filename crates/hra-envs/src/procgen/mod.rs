@@ -9,8 +9,8 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`] and [`GameId::Leaper`] in the `easy` and `hard`
-//! distribution modes. The state after every step matches traces recorded from the real package
+//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::Dodgeball`] in the
+//! `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
 //! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
 //! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
@@ -58,6 +58,7 @@ mod art;
 mod bigfish;
 mod chaser;
 mod coinrun;
+mod dodgeball;
 mod engine;
 mod env;
 mod heist;
@@ -109,6 +110,12 @@ pub mod ids {
         pub use super::super::coinrun::{
             CRATE, ENEMY, ENEMY_BARRIER, ENEMY1, ENEMY2, GOAL, LAVA_MID, LAVA_TOP, PLAYER_JUMP,
             PLAYER_RIGHT1, PLAYER_RIGHT2, SAW, SAW2, WALL_MID, WALL_TOP,
+        };
+    }
+    /// Dodgeball.
+    pub mod dodgeball {
+        pub use super::super::dodgeball::{
+            DOOR, DOOR_OPEN, DUST_CLOUD, ENEMY, ENEMY_BALL, LAVA_WALL, OOB_WALL, PLAYER_BALL,
         };
     }
     /// Leaper.
@@ -171,12 +178,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or dodgeball"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun or leaper"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or dodgeball"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -233,11 +240,14 @@ pub enum GameId {
     /// `leaper`: cross the road's cars and the water's logs to the finish line (reward 10,
     /// timeout 500).
     Leaper,
+    /// `dodgeball`: hit every enemy with a ball while dodging theirs and the lava walls, then
+    /// leave by the door (reward 2 per enemy, 10 at the door, timeout 1000).
+    Dodgeball,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 7] = [
+    pub const ALL: [GameId; 8] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -245,10 +255,11 @@ impl GameId {
         GameId::Chaser,
         GameId::CoinRun,
         GameId::Leaper,
+        GameId::Dodgeball,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`).
+    /// `"coinrun"`, `"leaper"`, `"dodgeball"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -258,6 +269,7 @@ impl GameId {
             "chaser" => Ok(Self::Chaser),
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
+            "dodgeball" => Ok(Self::Dodgeball),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -275,6 +287,7 @@ impl GameId {
             Self::Chaser => "chaser",
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
+            Self::Dodgeball => "dodgeball",
         }
     }
 }
@@ -375,6 +388,7 @@ enum Logic {
     Chaser(chaser::Chaser),
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
+    Dodgeball(dodgeball::Dodgeball),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -430,6 +444,10 @@ impl ProcgenGame {
                 leaper::Leaper::configure(&mut engine);
                 Logic::Leaper(leaper::Leaper::default())
             }
+            GameId::Dodgeball => {
+                dodgeball::Dodgeball::configure(&mut engine);
+                Logic::Dodgeball(dodgeball::Dodgeball::default())
+            }
         };
         let mut game = Self {
             options,
@@ -451,6 +469,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Dodgeball(g) => g,
         }
     }
 
@@ -463,6 +482,7 @@ impl ProcgenGame {
             Logic::Chaser(g) => g,
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
+            Logic::Dodgeball(g) => g,
         };
         (&mut self.engine, logic)
     }

@@ -47,6 +47,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::CoinRun, Hard) => (5.0, 10.0),
         (GameId::Leaper, Easy) => (3.0, 10.0),
         (GameId::Leaper, Hard) => (1.5, 10.0),
+        (GameId::Dodgeball, Easy) => (1.5, 19.0),
+        (GameId::Dodgeball, Hard) => (1.5, 19.0),
     };
     ScoreRange { min, max }
 }
