@@ -92,6 +92,11 @@ fn dodgeball_traces_replay_exactly() {
 }
 
 #[test]
+fn bossfight_traces_replay_exactly() {
+    check_game(GameId::BossFight);
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
     let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json"))).unwrap();
     assert!(report.is_exact(), "{report}");

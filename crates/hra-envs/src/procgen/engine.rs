@@ -55,6 +55,8 @@ pub(crate) const WATER_BACKGROUNDS: i32 = 7;
 pub(crate) const PLATFORM_BACKGROUNDS: i32 = 62;
 /// `topdown_simple_backgrounds` of `resources.cpp` (chaser).
 pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: i32 = 1;
+/// `space_backgrounds` of `resources.cpp` (bossfight, caveflyer, starpilot).
+pub(crate) const SPACE_BACKGROUNDS: i32 = 13;
 
 /// A rectangular grid of object ids, row-major (`index = y * width + x`), y growing upwards.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -805,6 +807,21 @@ impl Engine {
         let e = &self.entities[idx];
         let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
         let e = &mut self.entities[idx];
+        if match_width {
+            e.ry = e.rx / ar;
+        } else {
+            e.rx = e.ry * ar;
+        }
+    }
+
+    /// [`Engine::match_aspect_ratio`] for an entity not (yet) in the list.
+    pub fn match_aspect_ratio_of<L: GameLogic + ?Sized>(
+        &self,
+        logic: &L,
+        e: &mut Entity,
+        match_width: bool,
+    ) {
+        let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
         if match_width {
             e.ry = e.rx / ar;
         } else {

@@ -9,8 +9,8 @@
 //! makes for rendering choices such as the background, its offset, sprite themes and aspect
 //! ratios), `std::mt19937` with procgen's `RandGen`, the maze generator, and the games
 //! [`GameId::Maze`], [`GameId::Heist`], [`GameId::BigFish`], [`GameId::Miner`],
-//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`] and [`GameId::Dodgeball`] in the
-//! `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
+//! [`GameId::Chaser`], [`GameId::CoinRun`], [`GameId::Leaper`], [`GameId::Dodgeball`] and
+//! [`GameId::BossFight`] in the `easy` and `hard` distribution modes. The state after every step matches traces recorded from the real package
 //! (`tests/data/procgen/`, checked by [`replay_trace`]); the real package's traces of miner,
 //! chaser, coinrun and leaper are of the `easy` mode only; `hard` traces of miner, chaser and
 //! leaper recorded from a rebuild of procgen 0.10.7 are in `tests/data/procgen/mirror/`. [`render`] draws the
@@ -40,6 +40,8 @@
 //!   heading instead (the no-dead-end mazes never get there).
 //! - CoinRun's crate test (`is_blocked_ents`) looks at the agent whoever the mover is, and
 //!   Leaper's `rand_sign() * randrange(..)` draws the sign first, both as the traces confirm.
+//! - BossFight's unqualified `sin`/`cos` of a `float` angle call the `double` overloads (the
+//!   traces tell the two apart in their last rounded digit).
 //!
 //! ```
 //! use hra_envs::procgen::{DistributionMode, GameId, ProcgenGame, ProcgenOptions};
@@ -56,6 +58,7 @@
 
 mod art;
 mod bigfish;
+mod bossfight;
 mod chaser;
 mod coinrun;
 mod dodgeball;
@@ -98,6 +101,12 @@ pub mod ids {
     /// BigFish.
     pub mod bigfish {
         pub use super::super::bigfish::FISH;
+    }
+    /// BossFight.
+    pub mod bossfight {
+        pub use super::super::bossfight::{
+            BARRIER, BOSS, ENEMY_BULLET, LASER_TRAIL, PLAYER_BULLET, REFLECTED_BULLET, SHIELDS,
+        };
     }
     /// Chaser.
     pub mod chaser {
@@ -178,12 +187,12 @@ const PROCGEN_GAMES: [&str; 16] = [
 pub enum ProcgenError {
     /// The name is no procgen game.
     #[error(
-        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper or dodgeball"
+        "unknown procgen game `{0}`: use maze, heist, bigfish, miner, chaser, coinrun, leaper, dodgeball or bossfight"
     )]
     UnknownGame(String),
     /// A real procgen game this port does not have yet.
     #[error(
-        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper or dodgeball"
+        "procgen game `{0}` is not ported: use maze, heist, bigfish, miner, chaser, coinrun, leaper, dodgeball or bossfight"
     )]
     UnsupportedGame(String),
     /// The name is no procgen distribution mode.
@@ -243,11 +252,15 @@ pub enum GameId {
     /// `dodgeball`: hit every enemy with a ball while dodging theirs and the lava walls, then
     /// leave by the door (reward 2 per enemy, 10 at the door, timeout 1000).
     Dodgeball,
+    /// `bossfight`: shoot the boss ship through its rounds while dodging its bullets (reward 1
+    /// per round won, 10 more for the last, timeout 4000).
+    #[serde(rename = "bossfight")]
+    BossFight,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 8] = [
+    pub const ALL: [GameId; 9] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -256,10 +269,11 @@ impl GameId {
         GameId::CoinRun,
         GameId::Leaper,
         GameId::Dodgeball,
+        GameId::BossFight,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"dodgeball"`).
+    /// `"coinrun"`, `"leaper"`, `"dodgeball"`, `"bossfight"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -270,6 +284,7 @@ impl GameId {
             "coinrun" => Ok(Self::CoinRun),
             "leaper" => Ok(Self::Leaper),
             "dodgeball" => Ok(Self::Dodgeball),
+            "bossfight" => Ok(Self::BossFight),
             other if PROCGEN_GAMES.contains(&other) => {
                 Err(ProcgenError::UnsupportedGame(other.to_string()))
             }
@@ -288,6 +303,7 @@ impl GameId {
             Self::CoinRun => "coinrun",
             Self::Leaper => "leaper",
             Self::Dodgeball => "dodgeball",
+            Self::BossFight => "bossfight",
         }
     }
 }
@@ -389,6 +405,7 @@ enum Logic {
     CoinRun(coinrun::CoinRun),
     Leaper(leaper::Leaper),
     Dodgeball(dodgeball::Dodgeball),
+    BossFight(bossfight::BossFight),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -448,6 +465,10 @@ impl ProcgenGame {
                 dodgeball::Dodgeball::configure(&mut engine);
                 Logic::Dodgeball(dodgeball::Dodgeball::default())
             }
+            GameId::BossFight => {
+                bossfight::BossFight::configure(&mut engine);
+                Logic::BossFight(bossfight::BossFight::default())
+            }
         };
         let mut game = Self {
             options,
@@ -470,6 +491,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::Dodgeball(g) => g,
+            Logic::BossFight(g) => g,
         }
     }
 
@@ -483,6 +505,7 @@ impl ProcgenGame {
             Logic::CoinRun(g) => g,
             Logic::Leaper(g) => g,
             Logic::Dodgeball(g) => g,
+            Logic::BossFight(g) => g,
         };
         (&mut self.engine, logic)
     }
@@ -590,6 +613,15 @@ impl ProcgenGame {
     pub fn heist_keys(&self) -> Option<&[bool]> {
         match &self.logic {
             Logic::Heist(h) => Some(&h.has_keys),
+            _ => None,
+        }
+    }
+
+    /// BossFight: whether the boss's shield is up (the `SHIELDS` entity is drawn only then);
+    /// `None` for other games.
+    pub fn bossfight_shields_up(&self) -> Option<bool> {
+        match &self.logic {
+            Logic::BossFight(b) => Some(b.shields_are_up()),
             _ => None,
         }
     }

@@ -27,7 +27,7 @@
 
 use super::art::{self, Art, Rgb, Sprite, TEX};
 use super::engine::{EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ};
-use super::{ProcgenGame, bigfish, heist, maze};
+use super::{ProcgenGame, bigfish, bossfight, heist, maze};
 
 /// Side of the observation in pixels (procgen's `RES_W`, `RES_H`).
 pub const OBS_SIZE: usize = 64;
@@ -343,13 +343,19 @@ fn entity_art(fam: Family, e: &Entity) -> Art<'static> {
     }
 }
 
-/// `should_draw_entity`: heist shows a ring key once its key is held.
+/// `should_draw_entity`: heist shows a ring key once its key is held, bossfight the boss's
+/// shield while it is up.
 fn should_draw(game: &ProcgenGame, fam: Family, e: &Entity) -> bool {
     if fam == Family::Heist && e.kind == heist::KEY_ON_RING {
         return game
             .heist_keys()
             .and_then(|k| k.get(e.image_theme.max(0) as usize).copied())
             .unwrap_or(false);
+    }
+    if e.kind == bossfight::SHIELDS
+        && let Some(up) = game.bossfight_shields_up()
+    {
+        return up;
     }
     true
 }

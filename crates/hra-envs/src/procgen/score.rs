@@ -49,6 +49,8 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::Leaper, Hard) => (1.5, 10.0),
         (GameId::Dodgeball, Easy) => (1.5, 19.0),
         (GameId::Dodgeball, Hard) => (1.5, 19.0),
+        (GameId::BossFight, Easy) => (0.5, 13.0),
+        (GameId::BossFight, Hard) => (0.5, 13.0),
     };
     ScoreRange { min, max }
 }
