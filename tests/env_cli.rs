@@ -238,11 +238,11 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
     std::fs::remove_file(bad).ok();
 
     // A trace of another game than --game asks for, an unknown game, a MiniGrid trace with
-    // --game, an unported game: one line on stderr, exit 2.
+    // --game, a trace of no procgen game: one line on stderr, exit 2.
     let minigrid = fixtures().join("MiniGrid-MultiRoom-N2-S4-v0.seed0.json");
     let mut unported = doc.clone();
-    unported["game"] = serde_json::json!("ninja");
-    let unported = temp_file("procgen-ninja.json", &unported.to_string());
+    unported["game"] = serde_json::json!("pacman");
+    let unported = temp_file("procgen-pacman.json", &unported.to_string());
     for (args, needle) in [
         (
             vec!["--game", "heist", maze.to_str().unwrap()],
@@ -258,7 +258,7 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
         ),
         (
             vec![unported.to_str().unwrap()],
-            "procgen game `ninja` is not ported",
+            "unknown procgen game `pacman`: use bigfish, bossfight, caveflyer, chaser, climber, coinrun, dodgeball, fruitbot, heist, jumper, leaper, maze, miner, ninja, plunder, starpilot",
         ),
     ] {
         let mut a = vec!["env", "replay"];

@@ -125,7 +125,15 @@ fn the_presets_by_name_hold_the_papers_settings() {
         .filter_map(|p| p.file_stem()?.to_str().map(String::from))
         .filter(|n| n.starts_with("procgen-") && n != "procgen-apdac")
         .collect();
-    assert!(procgen.len() >= 7, "{procgen:?}");
+    // one paper preset per procgen game
+    let mut games: Vec<String> = hra_envs::procgen::GameId::ALL
+        .iter()
+        .map(|g| format!("procgen-{}", g.name()))
+        .collect();
+    games.sort();
+    let mut presets = procgen.clone();
+    presets.sort();
+    assert_eq!(presets, games);
     for name in &procgen {
         rows.push(preset(
             name,

@@ -123,6 +123,32 @@ fn assert_summary_finite(summary: &serde_json::Value) {
     walk("", summary, summary["episodes"].as_u64() == Some(0));
 }
 
+/// Every procgen game (easy and hard alternating) trains the tiny procgen config: the env, its
+/// RGB observation and the IMPALA net fit together, and the metrics are finite.
+#[test]
+fn every_procgen_game_trains_a_tiny_config() {
+    let config = root().join("configs/tiny/procgen-maze.json");
+    for (i, game) in hra_envs::procgen::GameId::ALL.iter().enumerate() {
+        let mode = if i % 2 == 0 { "easy" } else { "hard" };
+        let id = format!("procgen-{}-v0 ({mode})", game.name());
+        let out = scratch(&format!("tiny-{}-{mode}", game.name()));
+        let o = train(
+            &config,
+            &out,
+            &[
+                &format!("env.id=procgen-{}-v0", game.name()),
+                &format!("env.distribution_mode={mode}"),
+                "eval.interval=0",
+            ],
+        );
+        assert!(o.status.success(), "{id}: {}", text(&o));
+        let metrics = std::fs::read_to_string(out.join("metrics.csv")).expect("metrics.csv");
+        assert_eq!(metrics.lines().count(), 3, "{id}: header and 2 updates");
+        assert_metrics_finite(&metrics);
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
+
 #[test]
 #[should_panic(expected = "metrics.csv row 2: policy_loss = NaN")]
 fn the_finiteness_check_catches_nan_in_metrics() {

@@ -48,11 +48,11 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
 #[derive(clap::Args, Debug)]
 pub struct ReplayArgs {
     /// Trace files: MiniGrid's (crates/hra-envs/tests/data/minigrid/MiniGrid-*.json) or
-    /// procgen's (crates/hra-envs/tests/data/procgen/*.json), told apart by procgen's `game` field.
+    /// procgen's (crates/hra-envs/tests/data/procgen/*.json.gz, gzip-compressed), told apart by
+    /// procgen's `game` field.
     #[arg(required = true)]
     traces: Vec<PathBuf>,
-    /// Every trace must be a procgen trace of this game (maze, heist, bigfish, miner, chaser,
-    /// coinrun or leaper).
+    /// Every trace must be a procgen trace of this game (any procgen game, e.g. coinrun).
     #[arg(long, value_name = "GAME")]
     game: Option<String>,
 }

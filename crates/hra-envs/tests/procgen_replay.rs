@@ -157,6 +157,16 @@ fn plunder_traces_replay_exactly() {
 }
 
 #[test]
+fn dodgeball_traces_replay_exactly() {
+    check_game(GameId::Dodgeball);
+}
+
+#[test]
+fn bossfight_traces_replay_exactly() {
+    check_game(GameId::BossFight);
+}
+
+#[test]
 fn the_level_seeding_trace_changes_levels() {
     let report = replay_trace(&read(&data_dir().join("maze-easy-L1000x50.json.gz"))).unwrap();
     assert!(report.is_exact(), "{report}");
@@ -196,12 +206,6 @@ fn a_trace_of_another_game_is_an_error() {
     );
     assert!(err.to_string().contains("maze") && err.to_string().contains("heist"));
 
-    // a real procgen game that is not ported
-    let bossfight = maze.replacen("\"game\":\"maze\"", "\"game\":\"bossfight\"", 1);
-    assert_eq!(
-        replay_trace(&bossfight).unwrap_err(),
-        ProcgenError::UnsupportedGame("bossfight".into())
-    );
     let nonsense = maze.replacen("\"game\":\"maze\"", "\"game\":\"mase\"", 1);
     assert_eq!(
         replay_trace(&nonsense).unwrap_err(),
@@ -424,7 +428,7 @@ fn scripted_traces_replay_exactly() {
         .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
         .collect();
     files.sort();
-    assert_eq!(files.len(), 4, "the four scripted traces");
+    assert_eq!(files.len(), 8, "the eight scripted traces");
     let mut failed = Vec::new();
     for path in &files {
         let report = replay_trace(&read(path)).unwrap();

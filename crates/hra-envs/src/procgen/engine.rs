@@ -57,7 +57,7 @@ pub(crate) const PLATFORM_BACKGROUNDS: i32 = 62;
 pub(crate) const WATER_SURFACE_BACKGROUNDS: i32 = 4;
 /// `topdown_simple_backgrounds` of `resources.cpp` (chaser).
 pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: i32 = 1;
-/// `space_backgrounds` of `resources.cpp` (caveflyer).
+/// `space_backgrounds` of `resources.cpp` (bossfight, caveflyer, starpilot).
 pub(crate) const SPACE_BACKGROUNDS: i32 = 13;
 
 /// A rectangular grid of object ids, row-major (`index = y * width + x`), y growing upwards.

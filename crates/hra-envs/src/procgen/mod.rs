@@ -54,6 +54,8 @@
 //!   released build evaluates the arguments right to left (velocity first), as the traces confirm.
 //! - Ninja's `is_blocked` stops a throwing star that meets a wall (a side effect on the mover);
 //!   the port applies it right after the blocking test, before the star's velocity is read again.
+//! - BossFight's unqualified `sin`/`cos` of a `float` angle call the `double` overloads (the
+//!   traces tell the two apart in their last rounded digit).
 //!
 //! ```
 //! use hra_envs::procgen::{DistributionMode, GameId, ProcgenGame, ProcgenOptions};
@@ -70,11 +72,13 @@
 
 mod art;
 mod bigfish;
+mod bossfight;
 mod caveflyer;
 mod chaser;
 mod climber;
 mod coinrun;
 mod cpp_sort;
+mod dodgeball;
 mod engine;
 mod env;
 mod fruitbot;
@@ -191,6 +195,18 @@ pub mod ids {
             PANEL, PLAYER_BULLET, SHIP, TARGET_BACKGROUND, TARGET_LEGEND,
         };
     }
+    /// Dodgeball.
+    pub mod dodgeball {
+        pub use super::super::dodgeball::{
+            DOOR, DOOR_OPEN, DUST_CLOUD, ENEMY, ENEMY_BALL, LAVA_WALL, OOB_WALL, PLAYER_BALL,
+        };
+    }
+    /// BossFight.
+    pub mod bossfight {
+        pub use super::super::bossfight::{
+            BARRIER, BOSS, ENEMY_BULLET, LASER_TRAIL, PLAYER_BULLET, REFLECTED_BULLET, SHIELDS,
+        };
+    }
 }
 
 /// Number of actions of every procgen game.
@@ -216,28 +232,8 @@ pub const ACTION_NAMES: [&str; NUM_ACTIONS] = [
     "E",
 ];
 
-/// Names of all procgen games (ported or not), for error messages.
-const PROCGEN_GAMES: [&str; 16] = [
-    "bigfish",
-    "bossfight",
-    "caveflyer",
-    "chaser",
-    "climber",
-    "coinrun",
-    "dodgeball",
-    "fruitbot",
-    "heist",
-    "jumper",
-    "leaper",
-    "maze",
-    "miner",
-    "ninja",
-    "plunder",
-    "starpilot",
-];
-
-/// The ported games' names in alphabetical order, comma-separated (for error messages).
-fn ported_game_names() -> String {
+/// The games' names in alphabetical order, comma-separated (for error messages).
+fn game_names() -> String {
     let mut names: Vec<&str> = GameId::ALL.iter().map(|g| g.name()).collect();
     names.sort_unstable();
     names.join(", ")
@@ -247,11 +243,8 @@ fn ported_game_names() -> String {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ProcgenError {
     /// The name is no procgen game.
-    #[error("unknown procgen game `{0}`: use {games}", games = ported_game_names())]
+    #[error("unknown procgen game `{0}`: use {games}", games = game_names())]
     UnknownGame(String),
-    /// A real procgen game this port does not have yet.
-    #[error("procgen game `{0}` is not ported: use {games}", games = ported_game_names())]
-    UnsupportedGame(String),
     /// The name is no procgen distribution mode.
     #[error("unknown distribution_mode `{0}`: use easy or hard")]
     UnknownDistributionMode(String),
@@ -329,11 +322,18 @@ pub enum GameId {
     /// `plunder`: fire cannonballs at the ships of the legend's colour before the ammunition
     /// runs out (1 per target ship, 10 at 20 hit, timeout 4000).
     Plunder,
+    /// `dodgeball`: hit every enemy with a ball while dodging theirs and the lava walls, then
+    /// leave by the door (reward 2 per enemy, 10 at the door, timeout 1000).
+    Dodgeball,
+    /// `bossfight`: shoot the boss ship through its rounds while dodging its bullets (reward 1
+    /// per round won, 10 more for the last, timeout 4000).
+    #[serde(rename = "bossfight")]
+    BossFight,
 }
 
 impl GameId {
     /// All ported games.
-    pub const ALL: [GameId; 14] = [
+    pub const ALL: [GameId; 16] = [
         GameId::Maze,
         GameId::Heist,
         GameId::BigFish,
@@ -348,10 +348,12 @@ impl GameId {
         GameId::Ninja,
         GameId::FruitBot,
         GameId::Plunder,
+        GameId::Dodgeball,
+        GameId::BossFight,
     ];
 
     /// Parses procgen's `env_name` (`"maze"`, `"heist"`, `"bigfish"`, `"miner"`, `"chaser"`,
-    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`, `"climber"`, `"ninja"`, `"fruitbot"`, `"plunder"`).
+    /// `"coinrun"`, `"leaper"`, `"jumper"`, `"caveflyer"`, `"starpilot"`, `"climber"`, `"ninja"`, `"fruitbot"`, `"plunder"`, `"dodgeball"`, `"bossfight"`).
     pub fn parse(name: &str) -> Result<Self, ProcgenError> {
         match name {
             "maze" => Ok(Self::Maze),
@@ -368,9 +370,8 @@ impl GameId {
             "ninja" => Ok(Self::Ninja),
             "fruitbot" => Ok(Self::FruitBot),
             "plunder" => Ok(Self::Plunder),
-            other if PROCGEN_GAMES.contains(&other) => {
-                Err(ProcgenError::UnsupportedGame(other.to_string()))
-            }
+            "dodgeball" => Ok(Self::Dodgeball),
+            "bossfight" => Ok(Self::BossFight),
             other => Err(ProcgenError::UnknownGame(other.to_string())),
         }
     }
@@ -392,6 +393,8 @@ impl GameId {
             Self::Ninja => "ninja",
             Self::FruitBot => "fruitbot",
             Self::Plunder => "plunder",
+            Self::Dodgeball => "dodgeball",
+            Self::BossFight => "bossfight",
         }
     }
 }
@@ -499,6 +502,8 @@ enum Logic {
     Ninja(ninja::Ninja),
     FruitBot(fruitbot::FruitBot),
     Plunder(plunder::Plunder),
+    Dodgeball(dodgeball::Dodgeball),
+    BossFight(bossfight::BossFight),
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -582,6 +587,14 @@ impl ProcgenGame {
                 plunder::Plunder::configure(&mut engine);
                 Logic::Plunder(plunder::Plunder::default())
             }
+            GameId::Dodgeball => {
+                dodgeball::Dodgeball::configure(&mut engine);
+                Logic::Dodgeball(dodgeball::Dodgeball::default())
+            }
+            GameId::BossFight => {
+                bossfight::BossFight::configure(&mut engine);
+                Logic::BossFight(bossfight::BossFight::default())
+            }
         };
         let mut game = Self {
             options,
@@ -614,6 +627,8 @@ impl ProcgenGame {
             Logic::Ninja(_) => Logic::Ninja(Default::default()),
             Logic::FruitBot(_) => Logic::FruitBot(Default::default()),
             Logic::Plunder(_) => Logic::Plunder(Default::default()),
+            Logic::Dodgeball(_) => Logic::Dodgeball(Default::default()),
+            Logic::BossFight(_) => Logic::BossFight(Default::default()),
         };
         let (eng, logic) = self.parts();
         eng.reset_to_level(logic, level_seed);
@@ -636,6 +651,8 @@ impl ProcgenGame {
             Logic::Ninja(g) => g,
             Logic::FruitBot(g) => g,
             Logic::Plunder(g) => g,
+            Logic::Dodgeball(g) => g,
+            Logic::BossFight(g) => g,
         }
     }
 
@@ -655,6 +672,8 @@ impl ProcgenGame {
             Logic::Ninja(g) => g,
             Logic::FruitBot(g) => g,
             Logic::Plunder(g) => g,
+            Logic::Dodgeball(g) => g,
+            Logic::BossFight(g) => g,
         };
         (&mut self.engine, logic)
     }
@@ -763,6 +782,15 @@ impl ProcgenGame {
     pub fn heist_keys(&self) -> Option<&[bool]> {
         match &self.logic {
             Logic::Heist(h) => Some(&h.has_keys),
+            _ => None,
+        }
+    }
+
+    /// BossFight: whether the boss's shield is up (the `SHIELDS` entity is drawn only then);
+    /// `None` for other games.
+    pub fn bossfight_shields_up(&self) -> Option<bool> {
+        match &self.logic {
+            Logic::BossFight(b) => Some(b.shields_are_up()),
             _ => None,
         }
     }

@@ -61,6 +61,10 @@ pub fn score_range(game: GameId, mode: DistributionMode) -> ScoreRange {
         (GameId::FruitBot, Hard) => (-0.5, 27.2),
         (GameId::Plunder, Easy) => (4.5, 30.0),
         (GameId::Plunder, Hard) => (3.0, 30.0),
+        (GameId::Dodgeball, Easy) => (1.5, 19.0),
+        (GameId::Dodgeball, Hard) => (1.5, 19.0),
+        (GameId::BossFight, Easy) => (0.5, 13.0),
+        (GameId::BossFight, Hard) => (0.5, 13.0),
     };
     ScoreRange { min, max }
 }
