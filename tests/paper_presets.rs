@@ -260,10 +260,10 @@ fn points(sweep: &Value) -> usize {
 }
 
 #[test]
-fn every_paper_sweep_dry_runs_at_the_papers_budget_or_names_the_missing_game() {
+fn every_paper_sweep_dry_runs_at_the_papers_budget() {
     let files = json_files("sweeps/paper");
     let mut figures: Vec<String> = Vec::new();
-    let (mut ran, mut waiting) = (0, 0);
+    let mut ran = 0;
     for path in &files {
         let name = path.display();
         let sweep: Value =
@@ -293,44 +293,25 @@ fn every_paper_sweep_dry_runs_at_the_papers_budget_or_names_the_missing_game() {
                 "{name}: HRA-Hyp runs under both readings"
             );
         }
-        let missing: Vec<&str> = sweep["grid"]["env.id"]
-            .as_array()
-            .map(|ids| {
-                ids.iter()
-                    .filter_map(Value::as_str)
-                    .filter(|id| hra_envs::spec(id, ObsMode::Rgb).is_err())
-                    .collect()
-            })
-            .unwrap_or_default();
-        let o = hra(&["sweep", path.to_str().expect("utf-8"), "--dry-run"]);
-        if missing.is_empty() {
-            assert!(o.status.success(), "{name}: {}", output_text(&o));
-            let stdout = String::from_utf8_lossy(&o.stdout);
-            let new = stdout.lines().filter(|l| l.contains(" new ")).count();
-            assert_eq!(new, points(&sweep), "{name}: every point is new\n{stdout}");
-            ran += 1;
-        } else {
-            assert_eq!(o.status.code(), Some(2), "{name}: {}", output_text(&o));
-            let stderr = String::from_utf8_lossy(&o.stderr);
-            assert_eq!(
-                stderr.trim().lines().count(),
-                1,
-                "{name}: one line: {stderr}"
-            );
-            assert!(
-                stderr.contains("env.id") && stderr.contains(missing[0]),
-                "{name}: names env.id and {}: {stderr}",
-                missing[0]
-            );
-            waiting += 1;
+        // every game a figure names exists (all 16 procgen games are ported)
+        if let Some(ids) = sweep["grid"]["env.id"].as_array() {
+            for id in ids.iter().filter_map(Value::as_str) {
+                assert!(
+                    hra_envs::spec(id, ObsMode::Rgb).is_ok(),
+                    "{name}: {id} is no env"
+                );
+            }
         }
+        let o = hra(&["sweep", path.to_str().expect("utf-8"), "--dry-run"]);
+        assert!(o.status.success(), "{name}: {}", output_text(&o));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let new = stdout.lines().filter(|l| l.contains(" new ")).count();
+        assert_eq!(new, points(&sweep), "{name}: every point is new\n{stdout}");
+        ran += 1;
     }
     let want: Vec<String> = (3..=11).map(|n| format!("fig{n}")).collect();
     let mut sorted = figures.clone();
     sorted.sort_by_key(|f| f[3..].parse::<u32>().expect("figure number"));
     assert_eq!(sorted, want, "one sweep (or several files) per figure 3–11");
-    assert!(
-        ran >= 10,
-        "{ran} sweeps dry-ran, {waiting} wait for their games"
-    );
+    assert_eq!(ran, files.len(), "every sweep dry-ran");
 }

@@ -1,6 +1,6 @@
 //! The procgen port against traces of the real procgen 0.10.7 (`tests/data/procgen/`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use hra_envs::procgen::rng::{Mt19937, RandGen};
 use hra_envs::procgen::seeding::LevelSeeder;
@@ -27,7 +27,7 @@ fn traces_of(game: GameId) -> Vec<PathBuf> {
     out
 }
 
-fn read(path: &PathBuf) -> String {
+fn read(path: &Path) -> String {
     read_trace_file(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 

@@ -59,14 +59,41 @@ fn inside_ellipse(u: f32, v: f32, cu: f32, cv: f32, ru: f32, rv: f32) -> bool {
     du * du + dv * dv <= 1.0
 }
 
+/// `v.round().clamp(0.0, 255.0) as u8` without the libm call: `v + 0.5` is exact in `f64`, and
+/// the saturating `as u8` truncates it (negative values and NaN give 0, large ones 255).
+#[inline]
+pub(crate) fn round_to_u8(v: f32) -> u8 {
+    (f64::from(v) + 0.5) as u8
+}
+
 fn shade(c: Rgb, f: f32) -> Rgb {
-    c.map(|x| (f32::from(x) * f).round().clamp(0.0, 255.0) as u8)
+    c.map(|x| round_to_u8(f32::from(x) * f))
 }
 
 /// `c` scaled by `f` (tests compare drawn pixels with shaded palette colours).
 #[cfg(test)]
 pub fn shade_public(c: Rgb, f: f32) -> Rgb {
     shade(c, f)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn round_to_u8_is_round_then_clamp() {
+        let mut values = vec![
+            -1e9f32, -0.7, -0.5, -0.3, 0.0, 0.49999997, 0.5, 1.5, 2.5, 254.5, 255.0, 255.4, 255.6,
+            1e9,
+        ];
+        values.extend((0..100_000).map(|i| i as f32 * 0.002_71 - 10.0));
+        for v in values {
+            assert_eq!(
+                super::round_to_u8(v),
+                v.round().clamp(0.0, 255.0) as u8,
+                "{v}"
+            );
+        }
+        assert_eq!(super::round_to_u8(f32::NAN), 0);
+    }
 }
 
 // ---- palette --------------------------------------------------------------------------------

@@ -263,6 +263,29 @@ impl Entity {
     }
 }
 
+/// `floor` of an `f32` without the libm call that x86-64's baseline instruction set needs (it has
+/// no rounding instruction before SSE4.1): the value of `f32::floor` for every `x` (a negative
+/// zero comes back as `+0.0`, which no caller can tell apart).
+#[inline]
+pub(crate) fn floor_f32(x: f32) -> f32 {
+    // |x| ≥ 2^23 is integral already (and NaN fails the test)
+    if !(x.abs() < 8_388_608.0) {
+        return x.floor();
+    }
+    let t = x as i32 as f32;
+    if t > x { t - 1.0 } else { t }
+}
+
+/// `ceil` of an `f32`, as [`floor_f32`] for `floor`.
+#[inline]
+pub(crate) fn ceil_f32(x: f32) -> f32 {
+    if !(x.abs() < 8_388_608.0) {
+        return x.ceil();
+    }
+    let t = x as i32 as f32;
+    if t < x { t + 1.0 } else { t }
+}
+
 /// `has_collision`: the boxes overlap by more than `-margin`.
 fn collides(a: &Entity, b: &Entity, margin: f32) -> bool {
     let tx = (a.rx + b.rx) + margin;
@@ -593,7 +616,7 @@ impl Engine {
         if i < 0.0 || j < 0.0 {
             return self.out_of_bounds_object;
         }
-        self.get_obj(i.floor() as i32, j.floor() as i32)
+        self.get_obj(floor_f32(i) as i32, floor_f32(j) as i32)
     }
 
     // ---- entities -----------------------------------------------------------------------------
@@ -753,11 +776,6 @@ impl Engine {
                 break;
             }
         }
-    }
-
-    /// `find_entity_index`: the last entity of `kind`, if any.
-    pub fn find_entity_index(&self, kind: i32) -> Option<usize> {
-        self.entities.iter().rposition(|e| e.kind == kind)
     }
 
     /// `erase_if_needed`: removes the entities marked for erasure and those out of the world
@@ -1109,17 +1127,17 @@ impl Engine {
             let o = &mut self.entities[oi];
             if is_horizontal {
                 let delta = if vx < 0.0 {
-                    (nx - orx).ceil() - (nx - orx)
+                    ceil_f32(nx - orx) - (nx - orx)
                 } else {
-                    (nx + orx).floor() - (nx + orx)
+                    floor_f32(nx + orx) - (nx + orx)
                 };
                 o.vx = -o.vx;
                 nx += 2.0 * delta;
             } else {
                 let delta = if vy < 0.0 {
-                    (ny - ory).ceil() - (ny - ory)
+                    ceil_f32(ny - ory) - (ny - ory)
                 } else {
-                    (ny + ory).floor() - (ny + ory)
+                    floor_f32(ny + ory) - (ny + ory)
                 };
                 o.vy = -o.vy;
                 ny += 2.0 * delta;
@@ -1129,17 +1147,17 @@ impl Engine {
                 nx = if self.grid_step {
                     ox
                 } else if vx > 0.0 {
-                    (nx + orx).floor() - orx
+                    floor_f32(nx + orx) - orx
                 } else {
-                    (nx - orx).ceil() + orx
+                    ceil_f32(nx - orx) + orx
                 };
             } else {
                 ny = if self.grid_step {
                     oy
                 } else if vy > 0.0 {
-                    (ny + ory).floor() - ory
+                    floor_f32(ny + ory) - ory
                 } else {
-                    (ny - ory).ceil() + ory
+                    ceil_f32(ny - ory) + ory
                 };
             }
         }
@@ -1225,5 +1243,49 @@ impl Engine {
             t.vy = 0.0;
         }
         block
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ceil_f32, floor_f32};
+
+    #[test]
+    fn floor_and_ceil_without_libm_agree_with_the_std_ones() {
+        let mut values = vec![
+            0.0f32,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            1.5,
+            -1.5,
+            2.999_999_8,
+            -2.999_999_8,
+            1e-30,
+            -1e-30,
+            8_388_607.5,
+            -8_388_607.5,
+            8_388_608.0,
+            3e9,
+            -3e9,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+        ];
+        let mut x = 0x1234_5678u32;
+        for _ in 0..100_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            values.push((x as f32 / u32::MAX as f32 - 0.5) * 200.0);
+        }
+        for v in values {
+            assert_eq!(floor_f32(v), v.floor(), "floor {v}");
+            assert_eq!(ceil_f32(v), v.ceil(), "ceil {v}");
+        }
+        assert!(floor_f32(f32::NAN).is_nan() && ceil_f32(f32::NAN).is_nan());
     }
 }

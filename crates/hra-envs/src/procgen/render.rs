@@ -28,7 +28,9 @@
 //! step costs one 12 KiB copy plus the entities.
 
 use super::art::{self, Art, Rgb, Sprite, TEX};
-use super::engine::{EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ};
+use super::engine::{
+    EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ, ceil_f32, floor_f32,
+};
 use super::{ProcgenGame, bigfish, bossfight, heist, maze};
 
 /// Side of the observation in pixels (procgen's `RES_W`, `RES_H`).
@@ -142,8 +144,8 @@ impl View {
 /// The pixels `lo..hi` whose centres lie in `[a, a + len)`, clipped to `0..size`.
 #[inline]
 fn span(a: f32, len: f32, size: usize) -> (usize, usize) {
-    let lo = (a - 0.5).ceil().clamp(0.0, size as f32);
-    let hi = (a + len - 0.5).ceil().clamp(0.0, size as f32);
+    let lo = ceil_f32(a - 0.5).clamp(0.0, size as f32);
+    let hi = ceil_f32(a + len - 0.5).clamp(0.0, size as f32);
     if hi > lo {
         (lo as usize, hi as usize)
     } else {
@@ -156,9 +158,10 @@ fn put(out: &mut [u8], o: usize, c: Rgb, alpha: f32) {
     if alpha >= 1.0 {
         out[o..o + 3].copy_from_slice(&c);
     } else {
+        let keep = 1.0 - alpha;
         for k in 0..3 {
-            let v = f32::from(out[o + k]) * (1.0 - alpha) + f32::from(c[k]) * alpha;
-            out[o + k] = v.round().clamp(0.0, 255.0) as u8;
+            let v = f32::from(out[o + k]) * keep + f32::from(c[k]) * alpha;
+            out[o + k] = art::round_to_u8(v);
         }
     }
 }
@@ -222,10 +225,18 @@ fn draw_art(
             }
             Art::Disc(c) => {
                 let (cx, cy) = (rect.x + rect.w / 2.0, rect.y + rect.h / 2.0);
+                let (inv_rx, inv_ry) = (2.0 / rect.w, 2.0 / rect.h);
                 for y in y0..y1 {
-                    let dy = (y as f32 + 0.5 - cy) / (rect.h / 2.0);
-                    for x in x0..x1 {
-                        let dx = (x as f32 + 0.5 - cx) / (rect.w / 2.0);
+                    let dy = (y as f32 + 0.5 - cy) * inv_ry;
+                    let rest = 1.0 - dy * dy;
+                    if rest < 0.0 {
+                        continue;
+                    }
+                    // the row's chord, one pixel wider on each side than the exact test needs
+                    let half = rest.sqrt() * rect.w / 2.0;
+                    let (a, b) = span(cx - half - 1.0, 2.0 * half + 2.0, size);
+                    for x in a.max(x0)..b.min(x1) {
+                        let dx = (x as f32 + 0.5 - cx) * inv_rx;
                         if dx * dx + dy * dy <= 1.0 {
                             put(out, y * stride + x * 3, c, alpha);
                         }
@@ -243,36 +254,57 @@ fn draw_art(
     let hh = 0.5 * (rect.w * sin.abs() + rect.h * cos.abs());
     let (x0, x1) = span(cx - hw, 2.0 * hw, size);
     let (y0, y1) = span(cy - hh, 2.0 * hh, size);
+    // u = (dx cos + dy sin) / w + 1/2 and v = (-dx sin + dy cos) / h + 1/2, per unit of dx and dy
+    let (u_dx, u_dy) = (cos / rect.w, sin / rect.w);
+    let (v_dx, v_dy) = (-sin / rect.h, cos / rect.h);
+    // wide boxes: per row, only the dx where u and v can lie in [0, 1) (widened by a pixel and a
+    // half on each side; the exact test decides every pixel); small ones test the whole row
+    let narrow_rows = x1 - x0 > 8;
     for y in y0..y1 {
         let dy = y as f32 + 0.5 - cy;
-        for x in x0..x1 {
-            let dx = x as f32 + 0.5 - cx;
-            let u = (dx * cos + dy * sin) / rect.w + 0.5;
-            let v = (-dx * sin + dy * cos) / rect.h + 0.5;
-            if !(0.0..1.0).contains(&u) || !(0.0..1.0).contains(&v) {
+        let (u0, v0) = (dy * u_dy + 0.5, dy * v_dy + 0.5);
+        let (mut a, mut b) = (x0, x1);
+        if narrow_rows {
+            let (mut lo, mut hi) = (x0 as f32 - cx, x1 as f32 - cx);
+            for (slope, at0) in [(u_dx, u0), (v_dx, v0)] {
+                if slope.abs() > 1e-9 {
+                    let (e0, e1) = (-at0 / slope, (1.0 - at0) / slope);
+                    lo = lo.max(e0.min(e1) - 1.5);
+                    hi = hi.min(e0.max(e1) + 1.5);
+                }
+            }
+            if hi <= lo {
                 continue;
             }
-            let o = y * stride + x * 3;
-            match art {
-                Art::Solid(c) => put(out, o, c, alpha),
-                Art::Disc(c) => {
-                    let (du, dv) = (2.0 * u - 1.0, 2.0 * v - 1.0);
-                    if du * du + dv * dv <= 1.0 {
-                        put(out, o, c, alpha);
-                    }
+            a = (lo + cx).max(x0 as f32) as usize;
+            b = (ceil_f32(hi + cx).max(0.0) as usize).min(x1);
+        }
+        let row = &mut out[y * stride..(y + 1) * stride];
+        // (u, v) of the pixel centres of this row, and the pixels inside the unit square
+        let inside = (a..b).filter_map(|x| {
+            let dx = x as f32 + 0.5 - cx;
+            let (u, v) = (dx * u_dx + u0, dx * v_dx + v0);
+            ((0.0..1.0).contains(&u) && (0.0..1.0).contains(&v)).then_some((x * 3, u, v))
+        });
+        match art {
+            Art::Solid(c) => inside.for_each(|(o, _, _)| put(row, o, c, alpha)),
+            Art::Disc(c) => inside.for_each(|(o, u, v)| {
+                let (du, dv) = (2.0 * u - 1.0, 2.0 * v - 1.0);
+                if du * du + dv * dv <= 1.0 {
+                    put(row, o, c, alpha);
                 }
-                Art::Sprite(s) => {
-                    let mut ui = ((u * TEX as f32) as usize).min(TEX - 1);
-                    if reflected {
-                        ui = TEX - 1 - ui;
-                    }
-                    let vi = ((v * TEX as f32) as usize).min(TEX - 1);
-                    let t = s.texels[vi * TEX + ui];
-                    if t[3] != 0 {
-                        put(out, o, [t[0], t[1], t[2]], alpha);
-                    }
+            }),
+            Art::Sprite(s) => inside.for_each(|(o, u, v)| {
+                let mut ui = ((u * TEX as f32) as usize).min(TEX - 1);
+                if reflected {
+                    ui = TEX - 1 - ui;
                 }
-            }
+                let vi = ((v * TEX as f32) as usize).min(TEX - 1);
+                let t = s.texels[vi * TEX + ui];
+                if t[3] != 0 {
+                    put(row, o, [t[0], t[1], t[2]], alpha);
+                }
+            }),
         }
     }
 }
@@ -429,6 +461,15 @@ fn draw_grid(out: &mut [u8], view: &View, game: &ProcgenGame, fam: Family) {
     } else {
         (0, eng.main_width - 1, 0, eng.main_height - 1)
     };
+    // Only the cells that reach into the picture (the others would be clipped away whole): cell
+    // x covers pixels from (x − eps) · unit − x_off, cell y from (view_dim − y − 1 − eps) · unit +
+    // y_off, so the world window is x_off / unit … + view_dim, likewise in y; a margin of two
+    // cells keeps every partly visible one.
+    let (wx, wy) = (view.x_off / view.unit, view.y_off / view.unit);
+    let lx = lx.max(floor_f32(wx - 2.0) as i32);
+    let hx = hx.min(ceil_f32(wx + view.view_dim + 2.0) as i32);
+    let ly = ly.max(floor_f32(wy - 2.0) as i32);
+    let hy = hy.min(ceil_f32(wy + view.view_dim + 2.0) as i32);
     for x in lx..=hx {
         for y in ly..=hy {
             let kind = eng.get_obj(x, y);
@@ -728,6 +769,52 @@ mod tests {
             ..ProcgenOptions::new(id)
         })
         .unwrap()
+    }
+
+    /// Every grid object the view shows is drawn where it is, in the games whose view follows
+    /// the agent (the grid loop only visits the cells that reach into the picture).
+    #[test]
+    fn grid_cells_in_a_moving_view_are_drawn_at_their_place() {
+        for id in [
+            GameId::CaveFlyer,
+            GameId::Jumper,
+            GameId::CoinRun,
+            GameId::Ninja,
+            GameId::Climber,
+        ] {
+            let mut checked = 0;
+            for seed in 0..4 {
+                let mut g = game(id, DistributionMode::Easy, seed);
+                for t in 0..40 {
+                    g.act([7, 8, 5, 1][t % 4]);
+                }
+                let out = render(&g, 64);
+                let view = View::of(&g, 64);
+                assert!(view.center_agent, "{id}");
+                let fam = family(&g);
+                let grid = g.grid();
+                for y in 0..grid.height() {
+                    for x in 0..grid.width() {
+                        let kind = grid.get(x, y).unwrap();
+                        let Some(Art::Solid(c)) = grid_art(fam, kind) else {
+                            continue;
+                        };
+                        let (wx, wy) = (x as f32 + 0.5, y as f32 + 0.5);
+                        let covered = g.entities().iter().any(|e| {
+                            (e.x - wx).abs() < e.rx + 1.0 && (e.y - wy).abs() < e.ry + 1.0
+                        });
+                        let (px, py) = view.to_pixel(wx, wy);
+                        if covered || !(1.0..63.0).contains(&px) || !(1.0..63.0).contains(&py) {
+                            continue;
+                        }
+                        let o = (py as usize * 64 + px as usize) * 3;
+                        assert_eq!(&out[o..o + 3], &c, "{id} seed {seed}: cell ({x}, {y})");
+                        checked += 1;
+                    }
+                }
+            }
+            assert!(checked > 20, "{id}: only {checked} cells checked");
+        }
     }
 
     #[test]
