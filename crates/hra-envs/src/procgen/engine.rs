@@ -268,8 +268,8 @@ impl Entity {
 /// zero comes back as `+0.0`, which no caller can tell apart).
 #[inline]
 pub(crate) fn floor_f32(x: f32) -> f32 {
-    // |x| ≥ 2^23 is integral already (and NaN fails the test)
-    if !(x.abs() < 8_388_608.0) {
+    // |x| ≥ 2^23 is integral already
+    if x.is_nan() || x.abs() >= 8_388_608.0 {
         return x.floor();
     }
     let t = x as i32 as f32;
@@ -279,7 +279,7 @@ pub(crate) fn floor_f32(x: f32) -> f32 {
 /// `ceil` of an `f32`, as [`floor_f32`] for `floor`.
 #[inline]
 pub(crate) fn ceil_f32(x: f32) -> f32 {
-    if !(x.abs() < 8_388_608.0) {
+    if x.is_nan() || x.abs() >= 8_388_608.0 {
         return x.ceil();
     }
     let t = x as i32 as f32;
