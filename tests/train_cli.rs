@@ -139,6 +139,9 @@ fn every_procgen_game_trains_a_tiny_config() {
                 &format!("env.id=procgen-{}-v0", game.name()),
                 &format!("env.distribution_mode={mode}"),
                 "eval.interval=0",
+                // a narrow IMPALA trunk: the test is about the env, and debug builds are slow
+                "net.channels=[4,4,4]",
+                "net.hidden=16",
             ],
         );
         assert!(o.status.success(), "{id}: {}", text(&o));

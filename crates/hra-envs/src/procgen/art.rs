@@ -76,26 +76,6 @@ pub fn shade_public(c: Rgb, f: f32) -> Rgb {
     shade(c, f)
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn round_to_u8_is_round_then_clamp() {
-        let mut values = vec![
-            -1e9f32, -0.7, -0.5, -0.3, 0.0, 0.49999997, 0.5, 1.5, 2.5, 254.5, 255.0, 255.4, 255.6,
-            1e9,
-        ];
-        values.extend((0..100_000).map(|i| i as f32 * 0.002_71 - 10.0));
-        for v in values {
-            assert_eq!(
-                super::round_to_u8(v),
-                v.round().clamp(0.0, 255.0) as u8,
-                "{v}"
-            );
-        }
-        assert_eq!(super::round_to_u8(f32::NAN), 0);
-    }
-}
-
 // ---- palette --------------------------------------------------------------------------------
 
 /// Maze walls (`sandCenter.png`).
@@ -351,5 +331,25 @@ fn build() -> Sprites {
         explosions: [0, 1, 2, 3, 4].map(explosion),
         trail: disc_sprite([240, 240, 240], [255, 255, 255], 0.2),
         generic_agent: disc_sprite([245, 245, 245], [30, 30, 40], 0.2),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn round_to_u8_is_round_then_clamp() {
+        let mut values = vec![
+            -1e9f32, -0.7, -0.5, -0.3, 0.0, 0.49999997, 0.5, 1.5, 2.5, 254.5, 255.0, 255.4, 255.6,
+            1e9,
+        ];
+        values.extend((0..100_000).map(|i| i as f32 * 0.002_71 - 10.0));
+        for v in values {
+            assert_eq!(
+                super::round_to_u8(v),
+                v.round().clamp(0.0, 255.0) as u8,
+                "{v}"
+            );
+        }
+        assert_eq!(super::round_to_u8(f32::NAN), 0);
     }
 }

@@ -180,7 +180,9 @@ fn draw_art(
         return;
     }
     let stride = size * 3;
-    if rotation == 0.0 {
+    // a round disc looks the same however it is turned: drawn unrotated, without the trigonometry
+    let round = matches!(art, Art::Disc(_)) && (rect.w - rect.h).abs() <= 1e-4 * rect.w;
+    if rotation == 0.0 || round {
         let (x0, x1) = span(rect.x, rect.w, size);
         let (y0, y1) = span(rect.y, rect.h, size);
         if x0 == x1 || y0 == y1 {
@@ -189,14 +191,13 @@ fn draw_art(
         match art {
             Art::Solid(c) => {
                 if alpha >= 1.0 {
-                    // one row of the colour, copied into every row of the rectangle
-                    let n = (x1 - x0) * 3;
-                    let first = y0 * stride + x0 * 3;
-                    for px in out[first..first + n].chunks_exact_mut(3) {
-                        px.copy_from_slice(&c);
-                    }
-                    for y in y0 + 1..y1 {
-                        out.copy_within(first..first + n, y * stride + x0 * 3);
+                    // pixel by pixel: the rectangles are small (a grid cell is a few pixels),
+                    // where a `memmove` call per row costs more than the writes
+                    for y in y0..y1 {
+                        let row = &mut out[y * stride + x0 * 3..y * stride + x1 * 3];
+                        for px in row.chunks_exact_mut(3) {
+                            px.copy_from_slice(&c);
+                        }
                     }
                 } else {
                     for y in y0..y1 {
