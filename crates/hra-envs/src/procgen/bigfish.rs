@@ -106,14 +106,7 @@ impl GameLogic for BigFish {
             eng.step_data.level_complete = true;
         }
 
-        let avx = eng.action_vx;
-        let agent = eng.agent();
-        if avx > 0.0 {
-            agent.is_reflected = false;
-        }
-        if avx < 0.0 {
-            agent.is_reflected = true;
-        }
+        eng.face_agent_along_action(false);
     }
 }
 

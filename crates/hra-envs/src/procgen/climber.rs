@@ -302,16 +302,7 @@ impl GameLogic for Climber {
         if eng.action_vx < 0.0 {
             self.facing_right = false;
         }
-        let a = &eng.entities[AGENT];
-        let (x, y, rx, ry) = (
-            f64::from(a.x),
-            f64::from(a.y),
-            f64::from(a.rx),
-            f64::from(a.ry),
-        );
-        let below_y = (y - (ry + 0.01)) as f32;
-        let below_1 = eng.get_obj_from_floats((x - (rx - 0.01)) as f32, below_y);
-        let below_2 = eng.get_obj_from_floats((x + (rx - 0.01)) as f32, below_y);
+        let (below_1, below_2) = eng.cells_below_agent();
         self.has_support = self.can_support(eng, below_1) || self.can_support(eng, below_2);
         if !(self.has_support && eng.action_vy == 1.0) {
             eng.action_vy = 0.0;
@@ -321,14 +312,7 @@ impl GameLogic for Climber {
     fn game_step(&mut self, eng: &mut Engine) {
         eng.basic_game_step(self);
 
-        let avx = eng.action_vx;
-        let agent = eng.agent();
-        if avx > 0.0 {
-            agent.is_reflected = false;
-        }
-        if avx < 0.0 {
-            agent.is_reflected = true;
-        }
+        eng.face_agent_along_action(false);
 
         let cur_time = eng.cur_time;
         for e in eng.entities.iter_mut().rev() {

@@ -515,19 +515,10 @@ impl GameLogic for CoinRun {
         if eng.action_vx < 0.0 {
             self.facing_right = false;
         }
-        let a = &eng.entities[AGENT];
-        let (x, y, rx, ry) = (
-            f64::from(a.x),
-            f64::from(a.y),
-            f64::from(a.rx),
-            f64::from(a.ry),
-        );
-        let below_y = (y - (ry + 0.01)) as f32;
-        let below_1 = eng.get_obj_from_floats((x - (rx - 0.01)) as f32, below_y);
-        let below_2 = eng.get_obj_from_floats((x + (rx - 0.01)) as f32, below_y);
+        let (below_1, below_2) = eng.cells_below_agent();
         self.has_support =
             (self.is_on_crate || self.can_support(eng, below_1) || self.can_support(eng, below_2))
-                && a.vy == 0.0;
+                && eng.entities[AGENT].vy == 0.0;
         self.is_on_crate = false;
         if eng.action_vy == 1.0 && !self.has_support {
             eng.action_vy = 0.0;
@@ -537,14 +528,7 @@ impl GameLogic for CoinRun {
     fn game_step(&mut self, eng: &mut Engine) {
         eng.basic_game_step(self);
 
-        let avx = eng.action_vx;
-        let agent = eng.agent();
-        if avx > 0.0 {
-            agent.is_reflected = false;
-        }
-        if avx < 0.0 {
-            agent.is_reflected = true;
-        }
+        eng.face_agent_along_action(false);
 
         let cur_time = eng.cur_time;
         for i in (0..eng.entities.len()).rev() {

@@ -625,6 +625,39 @@ impl Engine {
         &mut self.entities[AGENT]
     }
 
+    /// The grid ids under the agent's feet: at its two bottom corners drawn 0.01 in from its
+    /// sides, 0.01 below it (the support test of the platformers coinrun, climber, jumper and
+    /// ninja; the C++ mixes the `float` position with `double` literals, so it is computed in
+    /// `f64`).
+    pub(crate) fn cells_below_agent(&self) -> (i32, i32) {
+        let a = &self.entities[AGENT];
+        let (x, y, rx, ry) = (
+            f64::from(a.x),
+            f64::from(a.y),
+            f64::from(a.rx),
+            f64::from(a.ry),
+        );
+        let below_y = (y - (ry + 0.01)) as f32;
+        (
+            self.get_obj_from_floats((x - (rx - 0.01)) as f32, below_y),
+            self.get_obj_from_floats((x + (rx - 0.01)) as f32, below_y),
+        )
+    }
+
+    /// Mirrors the agent's sprite by the horizontal action: reflected while moving left, not while
+    /// moving right, unchanged without a horizontal move (`sprite_faces_left`: the sprite's own
+    /// facing; maze's mouse faces left, the others right).
+    pub(crate) fn face_agent_along_action(&mut self, sprite_faces_left: bool) {
+        let avx = self.action_vx;
+        let agent = &mut self.entities[AGENT];
+        if avx > 0.0 {
+            agent.is_reflected = sprite_faces_left;
+        }
+        if avx < 0.0 {
+            agent.is_reflected = !sprite_faces_left;
+        }
+    }
+
     pub(crate) fn is_out_of_bounds(&self, e: &Entity) -> bool {
         e.x + e.rx < 0.0
             || e.y + e.ry < 0.0

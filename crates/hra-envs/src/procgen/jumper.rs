@@ -325,16 +325,7 @@ impl GameLogic for Jumper {
         }
 
         // `agent->x - (agent->rx - .01)` and the like are double expressions
-        let a = &eng.entities[AGENT];
-        let (x, y, rx, ry) = (
-            f64::from(a.x),
-            f64::from(a.y),
-            f64::from(a.rx),
-            f64::from(a.ry),
-        );
-        let below_y = (y - (ry + 0.01)) as f32;
-        let below_1 = eng.get_obj_from_floats((x - (rx - 0.01)) as f32, below_y);
-        let below_2 = eng.get_obj_from_floats((x + (rx - 0.01)) as f32, below_y);
+        let (below_1, below_2) = eng.cells_below_agent();
 
         self.jump_delta = 0;
         self.has_support = Self::can_support(eng, below_1) || Self::can_support(eng, below_2);
@@ -359,15 +350,9 @@ impl GameLogic for Jumper {
     fn game_step(&mut self, eng: &mut Engine) {
         eng.basic_game_step(self);
 
-        let avx = eng.action_vx;
-        let a = eng.agent();
-        if avx > 0.0 {
-            a.is_reflected = false;
-        }
-        if avx < 0.0 {
-            a.is_reflected = true;
-        }
+        eng.face_agent_along_action(false);
 
+        let a = &eng.entities[AGENT];
         let (x, y, ry, vx, vy) = (a.x, a.y, a.ry, a.vx, a.vy);
         // `fabs(float)` sums in float, compared with the double `.05`
         if f64::from(vx.abs() + vy.abs()) > 0.05 {

@@ -250,14 +250,7 @@ impl GameLogic for Miner {
     fn game_step(&mut self, eng: &mut Engine) {
         eng.basic_game_step(self);
 
-        let avx = eng.action_vx;
-        let agent = eng.agent();
-        if avx > 0.0 {
-            agent.is_reflected = false;
-        }
-        if avx < 0.0 {
-            agent.is_reflected = true;
-        }
+        eng.face_agent_along_action(false);
 
         Self::handle_push(eng);
 

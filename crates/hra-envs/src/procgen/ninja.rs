@@ -343,16 +343,7 @@ impl GameLogic for Ninja {
         if eng.action_vx < 0.0 {
             self.facing_right = false;
         }
-        let a = &eng.entities[AGENT];
-        let (x, y, rx, ry) = (
-            f64::from(a.x),
-            f64::from(a.y),
-            f64::from(a.rx),
-            f64::from(a.ry),
-        );
-        let below_y = (y - (ry + 0.01)) as f32;
-        let below_1 = eng.get_obj_from_floats((x - (rx - 0.01)) as f32, below_y);
-        let below_2 = eng.get_obj_from_floats((x + (rx - 0.01)) as f32, below_y);
+        let (below_1, below_2) = eng.cells_below_agent();
         self.has_support = self.can_support(eng, below_1) || self.can_support(eng, below_2);
 
         if self.has_support && eng.action_vy == 1.0 {
@@ -368,14 +359,7 @@ impl GameLogic for Ninja {
     fn game_step(&mut self, eng: &mut Engine) {
         eng.basic_game_step(self);
 
-        let avx = eng.action_vx;
-        let agent = eng.agent();
-        if avx > 0.0 {
-            agent.is_reflected = false;
-        }
-        if avx < 0.0 {
-            agent.is_reflected = true;
-        }
+        eng.face_agent_along_action(false);
 
         if eng.special_action > 0 && eng.cur_time - self.last_fire_time >= FIRE_COOLDOWN {
             let mut theta = match eng.special_action {
