@@ -213,7 +213,9 @@ pub mod ids {
 pub const NUM_ACTIONS: usize = 15;
 
 /// The 15 actions in procgen's order (`get_combos`): moves 0–8 are `(dx, dy)` =
-/// `(a / 3 - 1, a % 3 - 1)`, 9–14 the special keys (unused by all ported games).
+/// `(a / 3 - 1, a % 3 - 1)`, 9–14 the special keys (`special_action` 1–6: bossfight, caveflyer,
+/// dodgeball, fruitbot and plunder fire with 9, starpilot with 9 or 10 (backwards), ninja throws in
+/// the direction its special key names).
 pub const ACTION_NAMES: [&str; NUM_ACTIONS] = [
     "LEFT+DOWN",
     "LEFT",
@@ -275,7 +277,7 @@ pub enum ProcgenError {
     MalformedTrace(String),
 }
 
-/// The ported games.
+/// Procgen's 16 games, all ported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GameId {
@@ -332,7 +334,7 @@ pub enum GameId {
 }
 
 impl GameId {
-    /// All ported games.
+    /// All 16 games, in the order of their env ids ([`env_ids`]).
     pub const ALL: [GameId; 16] = [
         GameId::Maze,
         GameId::Heist,
