@@ -227,15 +227,21 @@ fn draw_art(
             Art::Disc(c) => {
                 let (cx, cy) = (rect.x + rect.w / 2.0, rect.y + rect.h / 2.0);
                 let (inv_rx, inv_ry) = (2.0 / rect.w, 2.0 / rect.h);
+                // wide discs: per row only the chord, one pixel wider on each side than the exact
+                // test needs; small ones test the whole row
+                let chords = x1 - x0 > 8;
                 for y in y0..y1 {
                     let dy = (y as f32 + 0.5 - cy) * inv_ry;
                     let rest = 1.0 - dy * dy;
                     if rest < 0.0 {
                         continue;
                     }
-                    // the row's chord, one pixel wider on each side than the exact test needs
-                    let half = rest.sqrt() * rect.w / 2.0;
-                    let (a, b) = span(cx - half - 1.0, 2.0 * half + 2.0, size);
+                    let (a, b) = if chords {
+                        let half = rest.sqrt() * rect.w / 2.0;
+                        span(cx - half - 1.0, 2.0 * half + 2.0, size)
+                    } else {
+                        (x0, x1)
+                    };
                     for x in a.max(x0)..b.min(x1) {
                         let dx = (x as f32 + 0.5 - cx) * inv_rx;
                         if dx * dx + dy * dy <= 1.0 {
