@@ -420,7 +420,6 @@ fn draw_entities(out: &mut [u8], view: &View, game: &ProcgenGame, fam: Family, z
 
 /// `draw_background`: black, then the level's background picture over the world rectangle.
 fn draw_background(out: &mut [u8], view: &View, game: &ProcgenGame, fam: Family) {
-    out.fill(0);
     let eng = &game.engine;
     let (w, h) = (eng.main_width as f32, eng.main_height as f32);
     let main = view.screen_rect(0.0, h, w, h, 0.0);
@@ -438,10 +437,18 @@ fn draw_background(out: &mut [u8], view: &View, game: &ProcgenGame, fam: Family)
     let size = view.size;
     let (x0, x1) = span(bg.x, bg.w, size);
     let (y0, y1) = span(bg.y, bg.h, size);
+    let stride = size * 3;
     if x0 == x1 || y0 == y1 {
+        out.fill(0);
         return;
     }
-    let stride = size * 3;
+    // black where the picture does not reach (a moving view can show beyond the world)
+    out[..y0 * stride].fill(0);
+    out[y1 * stride..].fill(0);
+    for y in y0..y1 {
+        out[y * stride..y * stride + x0 * 3].fill(0);
+        out[y * stride + x1 * 3..(y + 1) * stride].fill(0);
+    }
     // one row, then copies (the picture only varies across)
     let first = y0 * stride;
     for x in x0..x1 {
