@@ -9,59 +9,11 @@ Usage: pg/bin/python tools/procgen_scripted_traces.py GAME MODE START_LEVEL NUM_
 1500 steps).
 """
 import json, os, sys
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # procgen_traces.py
 import numpy as np
-import struct
 from procgen import ProcgenGym3Env
 import procgen
-
-ENT = [('x','f'),('y','f'),('vx','f'),('vy','f'),('rx','f'),('ry','f'),('type','i'),('image_type','i'),
-       ('image_theme','i'),('render_z','i'),('will_erase','i'),('collides_with_entities','i'),
-       ('collision_margin','f'),('rotation','f'),('vrot','f'),('is_reflected','i'),('fire_time','i'),
-       ('spawn_time','i'),('life_time','i'),('expire_time','i'),('use_abs_coords','i'),('friction','f'),
-       ('smart_step','i'),('avoids_collisions','i'),('auto_erase','i'),('alpha','f'),('health','f'),
-       ('theta','f'),('grow_rate','f'),('alpha_decay','f'),('climber_spawn_x','f')]
-
-
-class Reader:
-    def __init__(self, b): self.b, self.o = b, 0
-    def i(self):
-        v = struct.unpack_from('<i', self.b, self.o)[0]; self.o += 4; return v
-    def f(self):
-        v = struct.unpack_from('<f', self.b, self.o)[0]; self.o += 4; return v
-    def s(self):
-        n = self.i(); v = self.b[self.o:self.o + n]; self.o += n; return v
-    def vi(self):
-        n = self.i(); v = list(struct.unpack_from('<%di' % n, self.b, self.o)); self.o += 4 * n; return v
-
-
-def parse_state(b):
-    """Game::serialize + BasicAbstractGame::serialize (procgen/src/game.cpp, basic-abstract-game.cpp)."""
-    r, d = Reader(b), {}
-    r.i(); d['game'] = r.s().decode(); [r.i() for _ in range(12)]
-    d['grid_step'] = r.i(); r.i(); r.i(); r.i(); r.i()
-    for _ in range(2): r.i(); r.s()
-    d['reward'] = r.f(); d['done'] = r.i(); d['level_complete'] = r.i(); r.i(); d['timeout'] = r.i()
-    d['level_seed'] = r.i(); d['prev_level_seed'] = r.i(); r.i(); r.i(); r.i(); r.f(); r.i(); r.i()
-    d['cur_time'] = r.i(); r.i(); r.i()
-    ents = []
-    for _ in range(r.i()):
-        e = {k: (r.f() if t == 'f' else r.i()) for k, t in ENT}
-        ents.append(e)
-    d['entities'] = ents
-    r.i(); d['background_index'] = r.i(); r.f(); d['bg_pct_x'] = r.f()
-    r.f(); r.i(); r.i(); r.i(); r.f(); r.f(); r.f(); r.f(); r.f(); r.f(); r.f(); r.f(); r.i(); r.i()
-    d['step_rand_int'] = r.i()
-    r.i(); r.s()
-    d['main_width'] = r.i(); d['main_height'] = r.i(); r.i()
-    for _ in range(6): r.f()
-    d['grid_w'] = r.i(); d['grid_h'] = r.i(); d['grid'] = r.vi()
-    return d
-
-
-def ents_compact(d):
-    return [[e['type'], round(e['x'], 5), round(e['y'], 5), round(e['vx'], 5), round(e['vy'], 5),
-             round(e['rx'], 5), round(e['ry'], 5)] for e in d['entities']]
-
+from procgen_traces import parse_state, ents_compact
 
 
 def fruitbot_policy(d, rng):
