@@ -488,24 +488,67 @@ impl ProcgenOptions {
     }
 }
 
-#[derive(Debug, Clone)]
-enum Logic {
-    Maze(maze::Maze),
-    Heist(heist::Heist),
-    BigFish(bigfish::BigFish),
-    Miner(miner::Miner),
-    Chaser(chaser::Chaser),
-    CoinRun(coinrun::CoinRun),
-    Leaper(leaper::Leaper),
-    Jumper(jumper::Jumper),
-    CaveFlyer(caveflyer::CaveFlyer),
-    StarPilot(starpilot::StarPilot),
-    Climber(climber::Climber),
-    Ninja(ninja::Ninja),
-    FruitBot(fruitbot::FruitBot),
-    Plunder(plunder::Plunder),
-    Dodgeball(dodgeball::Dodgeball),
-    BossFight(bossfight::BossFight),
+/// The games' rules, one variant per [`GameId`] variant of the same name. The table below is the
+/// one place that lists them: it defines `Logic` and the four ways the game reaches its rules
+/// (a new game's, a new game's again after play, and the shared and mutable `dyn GameLogic`).
+macro_rules! games {
+    ($($variant:ident => $rules:path,)+) => {
+        #[derive(Debug, Clone)]
+        enum Logic {
+            $($variant($rules),)+
+        }
+
+        impl Logic {
+            /// The rules of a new `game` (the C++ constructor), with the game's settings applied
+            /// to `eng`.
+            fn new(game: GameId, eng: &mut Engine) -> Self {
+                match game {
+                    $(GameId::$variant => {
+                        <$rules>::configure(eng);
+                        Logic::$variant(Default::default())
+                    })+
+                }
+            }
+
+            /// The same game's rules as a new game has them.
+            fn fresh(&self) -> Self {
+                match self {
+                    $(Logic::$variant(_) => Logic::$variant(Default::default()),)+
+                }
+            }
+
+            fn as_dyn(&self) -> &dyn GameLogic {
+                match self {
+                    $(Logic::$variant(g) => g,)+
+                }
+            }
+
+            fn as_dyn_mut(&mut self) -> &mut dyn GameLogic {
+                match self {
+                    $(Logic::$variant(g) => g,)+
+                }
+            }
+        }
+    };
+}
+
+games! {
+    Maze => maze::Maze,
+    Heist => heist::Heist,
+    BigFish => bigfish::BigFish,
+    Miner => miner::Miner,
+    Chaser => chaser::Chaser,
+    CoinRun => coinrun::CoinRun,
+    Leaper => leaper::Leaper,
+    Jumper => jumper::Jumper,
+    CaveFlyer => caveflyer::CaveFlyer,
+    StarPilot => starpilot::StarPilot,
+    Climber => climber::Climber,
+    Ninja => ninja::Ninja,
+    FruitBot => fruitbot::FruitBot,
+    Plunder => plunder::Plunder,
+    Dodgeball => dodgeball::Dodgeball,
+    BossFight => bossfight::BossFight,
 }
 
 /// One procgen game, stepped like a `ProcgenGym3Env(num=1)`: constructing it performs the
@@ -532,72 +575,7 @@ impl ProcgenGame {
             options.use_sequential_levels,
             seeder,
         );
-        let logic = match options.game {
-            GameId::Maze => {
-                maze::Maze::configure(&mut engine);
-                Logic::Maze(maze::Maze::default())
-            }
-            GameId::Heist => {
-                heist::Heist::configure(&mut engine);
-                Logic::Heist(heist::Heist::default())
-            }
-            GameId::BigFish => {
-                bigfish::BigFish::configure(&mut engine);
-                Logic::BigFish(bigfish::BigFish::default())
-            }
-            GameId::Miner => {
-                miner::Miner::configure(&mut engine);
-                Logic::Miner(miner::Miner::default())
-            }
-            GameId::Chaser => {
-                chaser::Chaser::configure(&mut engine);
-                Logic::Chaser(chaser::Chaser::default())
-            }
-            GameId::CoinRun => {
-                coinrun::CoinRun::configure(&mut engine);
-                Logic::CoinRun(coinrun::CoinRun::default())
-            }
-            GameId::Leaper => {
-                leaper::Leaper::configure(&mut engine);
-                Logic::Leaper(leaper::Leaper::default())
-            }
-            GameId::Jumper => {
-                jumper::Jumper::configure(&mut engine);
-                Logic::Jumper(jumper::Jumper::default())
-            }
-            GameId::CaveFlyer => {
-                caveflyer::CaveFlyer::configure(&mut engine);
-                Logic::CaveFlyer(caveflyer::CaveFlyer)
-            }
-            GameId::StarPilot => {
-                starpilot::StarPilot::configure(&mut engine);
-                Logic::StarPilot(starpilot::StarPilot::default())
-            }
-            GameId::Climber => {
-                climber::Climber::configure(&mut engine);
-                Logic::Climber(climber::Climber::default())
-            }
-            GameId::Ninja => {
-                ninja::Ninja::configure(&mut engine);
-                Logic::Ninja(ninja::Ninja::default())
-            }
-            GameId::FruitBot => {
-                fruitbot::FruitBot::configure(&mut engine);
-                Logic::FruitBot(fruitbot::FruitBot::default())
-            }
-            GameId::Plunder => {
-                plunder::Plunder::configure(&mut engine);
-                Logic::Plunder(plunder::Plunder::default())
-            }
-            GameId::Dodgeball => {
-                dodgeball::Dodgeball::configure(&mut engine);
-                Logic::Dodgeball(dodgeball::Dodgeball::default())
-            }
-            GameId::BossFight => {
-                bossfight::BossFight::configure(&mut engine);
-                Logic::BossFight(bossfight::BossFight::default())
-            }
-        };
+        let logic = Logic::new(options.game, &mut engine);
         let mut game = Self {
             options,
             engine,
@@ -614,70 +592,18 @@ impl ProcgenGame {
     /// bookkeeping in [`Engine::reset_to_level`], so a used game and a fresh one build the same
     /// episode. (Automatic resets inside [`ProcgenGame::act`] keep the carry-over, as procgen does.)
     pub(crate) fn reset_to_level(&mut self, level_seed: i32) {
-        self.logic = match &self.logic {
-            Logic::Maze(_) => Logic::Maze(Default::default()),
-            Logic::Heist(_) => Logic::Heist(Default::default()),
-            Logic::BigFish(_) => Logic::BigFish(Default::default()),
-            Logic::Miner(_) => Logic::Miner(Default::default()),
-            Logic::Chaser(_) => Logic::Chaser(Default::default()),
-            Logic::CoinRun(_) => Logic::CoinRun(Default::default()),
-            Logic::Leaper(_) => Logic::Leaper(Default::default()),
-            Logic::Jumper(_) => Logic::Jumper(Default::default()),
-            Logic::CaveFlyer(_) => Logic::CaveFlyer(Default::default()),
-            Logic::StarPilot(_) => Logic::StarPilot(Default::default()),
-            Logic::Climber(_) => Logic::Climber(Default::default()),
-            Logic::Ninja(_) => Logic::Ninja(Default::default()),
-            Logic::FruitBot(_) => Logic::FruitBot(Default::default()),
-            Logic::Plunder(_) => Logic::Plunder(Default::default()),
-            Logic::Dodgeball(_) => Logic::Dodgeball(Default::default()),
-            Logic::BossFight(_) => Logic::BossFight(Default::default()),
-        };
+        self.logic = self.logic.fresh();
         let (eng, logic) = self.parts();
         eng.reset_to_level(logic, level_seed);
     }
 
     /// The game's rules, read-only (for drawing).
     fn logic(&self) -> &dyn GameLogic {
-        match &self.logic {
-            Logic::Maze(g) => g,
-            Logic::Heist(g) => g,
-            Logic::BigFish(g) => g,
-            Logic::Miner(g) => g,
-            Logic::Chaser(g) => g,
-            Logic::CoinRun(g) => g,
-            Logic::Leaper(g) => g,
-            Logic::Jumper(g) => g,
-            Logic::CaveFlyer(g) => g,
-            Logic::StarPilot(g) => g,
-            Logic::Climber(g) => g,
-            Logic::Ninja(g) => g,
-            Logic::FruitBot(g) => g,
-            Logic::Plunder(g) => g,
-            Logic::Dodgeball(g) => g,
-            Logic::BossFight(g) => g,
-        }
+        self.logic.as_dyn()
     }
 
     fn parts(&mut self) -> (&mut Engine, &mut dyn GameLogic) {
-        let logic: &mut dyn GameLogic = match &mut self.logic {
-            Logic::Maze(g) => g,
-            Logic::Heist(g) => g,
-            Logic::BigFish(g) => g,
-            Logic::Miner(g) => g,
-            Logic::Chaser(g) => g,
-            Logic::CoinRun(g) => g,
-            Logic::Leaper(g) => g,
-            Logic::Jumper(g) => g,
-            Logic::CaveFlyer(g) => g,
-            Logic::StarPilot(g) => g,
-            Logic::Climber(g) => g,
-            Logic::Ninja(g) => g,
-            Logic::FruitBot(g) => g,
-            Logic::Plunder(g) => g,
-            Logic::Dodgeball(g) => g,
-            Logic::BossFight(g) => g,
-        };
-        (&mut self.engine, logic)
+        (&mut self.engine, self.logic.as_dyn_mut())
     }
 
     /// One step with `action` (`0..15`, see [`ACTION_NAMES`]); returns `(reward, first)` where
