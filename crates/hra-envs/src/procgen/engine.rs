@@ -286,6 +286,16 @@ pub(crate) fn ceil_f32(x: f32) -> f32 {
     if t < x { t + 1.0 } else { t }
 }
 
+/// Gives the box the aspect ratio `ar` (width / height), keeping its width (`match_width`) or
+/// its height.
+fn set_aspect_ratio(e: &mut Entity, ar: f32, match_width: bool) {
+    if match_width {
+        e.ry = e.rx / ar;
+    } else {
+        e.rx = e.ry * ar;
+    }
+}
+
 /// `has_collision`: the boxes overlap by more than `-margin`.
 fn collides(a: &Entity, b: &Entity, margin: f32) -> bool {
     let tx = (a.rx + b.rx) + margin;
@@ -869,14 +879,8 @@ impl Engine {
         idx: usize,
         match_width: bool,
     ) {
-        let e = &self.entities[idx];
-        let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
-        let e = &mut self.entities[idx];
-        if match_width {
-            e.ry = e.rx / ar;
-        } else {
-            e.rx = e.ry * ar;
-        }
+        let ar = self.sprite_aspect_ratio(logic, &self.entities[idx]);
+        set_aspect_ratio(&mut self.entities[idx], ar, match_width);
     }
 
     /// [`Engine::match_aspect_ratio`] for an entity not (yet) in the list.
@@ -886,24 +890,24 @@ impl Engine {
         e: &mut Entity,
         match_width: bool,
     ) {
-        let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
-        if match_width {
-            e.ry = e.rx / ar;
-        } else {
-            e.rx = e.ry * ar;
-        }
+        let ar = self.sprite_aspect_ratio(logic, e);
+        set_aspect_ratio(e, ar, match_width);
     }
 
     /// `fit_aspect_ratio`: shrinks the shorter side so the box has the sprite's aspect ratio.
     pub fn fit_aspect_ratio<L: GameLogic + ?Sized>(&mut self, logic: &L, idx: usize) {
-        let e = &self.entities[idx];
-        let ar = self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS);
+        let ar = self.sprite_aspect_ratio(logic, &self.entities[idx]);
         let e = &mut self.entities[idx];
         if ar > 1.0 {
             e.ry = e.rx / ar;
         } else {
             e.rx = e.ry * ar;
         }
+    }
+
+    /// The aspect ratio of the sprite `e` is drawn with (its type and theme).
+    fn sprite_aspect_ratio<L: GameLogic + ?Sized>(&self, logic: &L, e: &Entity) -> f32 {
+        self.aspect_ratio(logic, e.image_type + e.image_theme * MAX_ASSETS)
     }
 
     /// `choose_step_random_theme`: the theme `step_rand_int % num_themes` (no new draw).
