@@ -29,7 +29,7 @@ impl BigFish {
 }
 
 impl GameLogic for BigFish {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         WATER_BACKGROUNDS
     }
 

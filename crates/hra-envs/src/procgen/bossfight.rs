@@ -279,7 +279,7 @@ impl BossFight {
 }
 
 impl GameLogic for BossFight {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         SPACE_BACKGROUNDS
     }
 

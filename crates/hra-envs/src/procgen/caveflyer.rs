@@ -138,7 +138,7 @@ impl CaveFlyer {
 }
 
 impl GameLogic for CaveFlyer {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         SPACE_BACKGROUNDS
     }
 

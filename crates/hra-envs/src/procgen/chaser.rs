@@ -149,7 +149,7 @@ fn sign(x: f32) -> f64 {
 }
 
 impl GameLogic for Chaser {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         TOPDOWN_SIMPLE_BACKGROUNDS
     }
 

@@ -197,7 +197,7 @@ impl Climber {
 }
 
 impl GameLogic for Climber {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         PLATFORM_BACKGROUNDS
     }
 

@@ -375,7 +375,7 @@ impl CoinRun {
 }
 
 impl GameLogic for CoinRun {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         PLATFORM_BACKGROUNDS
     }
 

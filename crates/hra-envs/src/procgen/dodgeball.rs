@@ -273,7 +273,7 @@ impl Dodgeball {
 }
 
 impl GameLogic for Dodgeball {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         TOPDOWN_BACKGROUNDS
     }
 

@@ -5,6 +5,8 @@
 //! `double` literal or a `double`-returning helper (`0.9 * vx`, `sign(..) * r`), the expression is
 //! evaluated in `f64` and rounded to `f32` at the same point the C++ assignment does.
 
+use super::draw::{self, Frame};
+use super::painter::RectF;
 use super::DistributionMode;
 use super::rng::RandGen;
 use super::seeding::LevelSeeder;
@@ -46,19 +48,123 @@ pub(crate) const AGENT: usize = 0;
 /// size enters the game logic (aspect ratios, theme counts).
 pub(crate) type Asset = (&'static str, u32, u32);
 
-/// `topdown_backgrounds` of `resources.cpp` (maze, heist).
-pub(crate) const TOPDOWN_BACKGROUNDS: i32 = 9;
-/// `water_backgrounds` of `resources.cpp` (bigfish).
-pub(crate) const WATER_BACKGROUNDS: i32 = 7;
-/// `platform_backgrounds` of `resources.cpp` (miner, coinrun): 49 platform images followed by
-/// the 13 space backgrounds.
-pub(crate) const PLATFORM_BACKGROUNDS: i32 = 62;
-/// `water_surface_backgrounds` of `resources.cpp` (plunder): the first four water images.
-pub(crate) const WATER_SURFACE_BACKGROUNDS: i32 = 4;
-/// `topdown_simple_backgrounds` of `resources.cpp` (chaser).
-pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: i32 = 1;
-/// `space_backgrounds` of `resources.cpp` (bossfight, caveflyer, starpilot).
-pub(crate) const SPACE_BACKGROUNDS: i32 = 13;
+// The background sets of `resources.cpp` (`images_load`): each game draws one picture of its set
+// per level (`background_index`, one `randn(len)` draw); paths are under procgen's `data/assets`.
+/// `topdown_backgrounds` (maze, heist, …).
+pub(crate) const TOPDOWN_BACKGROUNDS: &[&str] = &[
+    "topdown_backgrounds/floortiles.png",
+    "topdown_backgrounds/backgrounddetailed1.png",
+    "topdown_backgrounds/backgrounddetailed2.png",
+    "topdown_backgrounds/backgrounddetailed3.png",
+    "topdown_backgrounds/backgrounddetailed4.png",
+    "topdown_backgrounds/backgrounddetailed5.png",
+    "topdown_backgrounds/backgrounddetailed6.png",
+    "topdown_backgrounds/backgrounddetailed7.png",
+    "topdown_backgrounds/backgrounddetailed8.png",
+];
+/// `water_backgrounds` (bigfish).
+pub(crate) const WATER_BACKGROUNDS: &[&str] = &[
+    "water_backgrounds/water1.png",
+    "water_backgrounds/water2.png",
+    "water_backgrounds/water3.png",
+    "water_backgrounds/water4.png",
+    "water_backgrounds/underwater1.png",
+    "water_backgrounds/underwater2.png",
+    "water_backgrounds/underwater3.png",
+];
+/// `platform_backgrounds` (miner, coinrun, …): 49 platform images followed by the 13 space
+/// backgrounds (`images_load` appends them).
+pub(crate) const PLATFORM_BACKGROUNDS: &[&str] = &[
+    "platform_backgrounds/alien_bg.png",
+    "platform_backgrounds/another_world_bg.png",
+    "platform_backgrounds/back_cave.png",
+    "platform_backgrounds/caverns.png",
+    "platform_backgrounds/cyberpunk_bg.png",
+    "platform_backgrounds/parallax_forest.png",
+    "platform_backgrounds/scifi_bg.png",
+    "platform_backgrounds/scifi2_bg.png",
+    "platform_backgrounds/living_tissue_bg.png",
+    "platform_backgrounds/airadventurelevel1.png",
+    "platform_backgrounds/airadventurelevel2.png",
+    "platform_backgrounds/airadventurelevel3.png",
+    "platform_backgrounds/airadventurelevel4.png",
+    "platform_backgrounds/cave_background.png",
+    "platform_backgrounds/blue_desert.png",
+    "platform_backgrounds/blue_grass.png",
+    "platform_backgrounds/blue_land.png",
+    "platform_backgrounds/blue_shroom.png",
+    "platform_backgrounds/colored_desert.png",
+    "platform_backgrounds/colored_grass.png",
+    "platform_backgrounds/colored_land.png",
+    "platform_backgrounds/colored_shroom.png",
+    "platform_backgrounds/landscape1.png",
+    "platform_backgrounds/landscape2.png",
+    "platform_backgrounds/landscape3.png",
+    "platform_backgrounds/landscape4.png",
+    "platform_backgrounds/battleback1.png",
+    "platform_backgrounds/battleback2.png",
+    "platform_backgrounds/battleback3.png",
+    "platform_backgrounds/battleback4.png",
+    "platform_backgrounds/battleback5.png",
+    "platform_backgrounds/battleback6.png",
+    "platform_backgrounds/battleback7.png",
+    "platform_backgrounds/battleback8.png",
+    "platform_backgrounds/battleback9.png",
+    "platform_backgrounds/battleback10.png",
+    "platform_backgrounds/sunrise.png",
+    "platform_backgrounds_2/beach1.png",
+    "platform_backgrounds_2/beach2.png",
+    "platform_backgrounds_2/beach3.png",
+    "platform_backgrounds_2/beach4.png",
+    "platform_backgrounds_2/fantasy1.png",
+    "platform_backgrounds_2/fantasy2.png",
+    "platform_backgrounds_2/fantasy3.png",
+    "platform_backgrounds_2/fantasy4.png",
+    "platform_backgrounds_2/candy1.png",
+    "platform_backgrounds_2/candy2.png",
+    "platform_backgrounds_2/candy3.png",
+    "platform_backgrounds_2/candy4.png",
+    "space_backgrounds/deep_space_01.png",
+    "space_backgrounds/spacegen_01.png",
+    "space_backgrounds/milky_way_01.png",
+    "space_backgrounds/ez_space_lite_01.png",
+    "space_backgrounds/meyespace_v1_01.png",
+    "space_backgrounds/eye_nebula_01.png",
+    "space_backgrounds/deep_sky_01.png",
+    "space_backgrounds/space_nebula_01.png",
+    "space_backgrounds/Background-1.png",
+    "space_backgrounds/Background-2.png",
+    "space_backgrounds/Background-3.png",
+    "space_backgrounds/Background-4.png",
+    "space_backgrounds/parallax-space-backgound.png",
+];
+/// `water_surface_backgrounds` (plunder): the first four water images.
+pub(crate) const WATER_SURFACE_BACKGROUNDS: &[&str] = &[
+    "water_backgrounds/water1.png",
+    "water_backgrounds/water2.png",
+    "water_backgrounds/water3.png",
+    "water_backgrounds/water4.png",
+];
+/// `topdown_simple_backgrounds` (chaser).
+pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: &[&str] = &[
+    "topdown_backgrounds/floortiles.png",
+];
+/// `space_backgrounds` (bossfight, caveflyer, starpilot).
+pub(crate) const SPACE_BACKGROUNDS: &[&str] = &[
+    "space_backgrounds/deep_space_01.png",
+    "space_backgrounds/spacegen_01.png",
+    "space_backgrounds/milky_way_01.png",
+    "space_backgrounds/ez_space_lite_01.png",
+    "space_backgrounds/meyespace_v1_01.png",
+    "space_backgrounds/eye_nebula_01.png",
+    "space_backgrounds/deep_sky_01.png",
+    "space_backgrounds/space_nebula_01.png",
+    "space_backgrounds/Background-1.png",
+    "space_backgrounds/Background-2.png",
+    "space_backgrounds/Background-3.png",
+    "space_backgrounds/Background-4.png",
+    "space_backgrounds/parallax-space-backgound.png",
+];
 
 /// A rectangular grid of object ids, row-major (`index = y * width + x`), y growing upwards.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -327,8 +433,8 @@ pub(crate) struct StepData {
 /// `game_reset` and `game_step` must call [`Engine::basic_game_reset`] /
 /// [`Engine::basic_game_step`] first, as every C++ game calls its base class.
 pub(crate) trait GameLogic {
-    /// How many background images the game chooses from (one `randn` draw per level).
-    fn background_count(&self) -> i32;
+    /// The background images the game chooses from (one `randn(len)` draw per level).
+    fn backgrounds(&self) -> &'static [&'static str];
     /// The PNG assets of an entity or grid type, one per theme; empty: a generated asset.
     fn asset_for_type(&self, kind: i32) -> &'static [Asset];
     fn should_preserve_type_themes(&self, _kind: i32) -> bool {
@@ -380,6 +486,48 @@ pub(crate) trait GameLogic {
     fn agent_acceleration_scale(&self) -> f32 {
         1.0
     }
+    // ---- drawing (the C++ virtuals of `game_draw`; defaults are the base class's, in draw.rs) --
+
+    /// `bg_tile_ratio`: negative tiles the background vertically (fruitbot); 0 stretches it.
+    fn bg_tile_ratio(&self) -> f32 {
+        0.0
+    }
+    /// `image_for_type`: the image drawn for an object type (negative: nothing).
+    fn image_for_type(&self, _eng: &Engine, kind: i32) -> i32 {
+        kind.abs()
+    }
+    /// `should_draw_entity`.
+    fn should_draw_entity(&self, _eng: &Engine, _e: &Entity) -> bool {
+        true
+    }
+    /// `theme_for_grid_obj`: the theme a grid cell of `kind` is drawn with.
+    fn theme_for_grid_obj(&self, _eng: &Engine, _kind: i32) -> i32 {
+        0
+    }
+    /// `get_tile_aspect_ratio`: 0 draws an entity's image once; see [`draw::tile_image`].
+    fn tile_aspect_ratio(&self, _e: &Entity) -> f32 {
+        0.0
+    }
+    /// `get_adjusted_image_rect`: where the image of `kind` goes inside its box.
+    fn adjusted_image_rect(&self, _eng: &Engine, _kind: i32, rect: RectF) -> RectF {
+        rect
+    }
+    /// `draw_grid_obj`: a type ≥ 100 (no PNG), other than `SPACE`; the base class would
+    /// assert (it only fills monochrome squares), so games that draw such types override it.
+    fn draw_grid_obj(&self, _eng: &Engine, _f: &mut Frame, _rect: RectF, _kind: i32, _theme: i32) {}
+    /// `game_draw`.
+    fn game_draw(&self, eng: &Engine, f: &mut Frame) {
+        draw::basic_game_draw(self, eng, f);
+    }
+    /// `draw_background`.
+    fn draw_background(&self, eng: &Engine, f: &mut Frame) {
+        draw::basic_draw_background(self, eng, f);
+    }
+    /// `draw_foreground`.
+    fn draw_foreground(&self, eng: &Engine, f: &mut Frame) {
+        draw::basic_draw_foreground(self, eng, f);
+    }
+
     /// The world point at the view's centre and the visibility (world units across) when the
     /// view follows the agent (`choose_center`; some games also set `visibility` there).
     fn choose_center(&self, eng: &Engine) -> (f32, f32, f32) {
@@ -835,7 +983,7 @@ impl Engine {
 
     // ---- assets -------------------------------------------------------------------------------
 
-    fn assets_of<L: GameLogic + ?Sized>(logic: &L, kind: i32) -> &'static [Asset] {
+    pub(crate) fn assets_of<L: GameLogic + ?Sized>(logic: &L, kind: i32) -> &'static [Asset] {
         let names = logic.asset_for_type(kind);
         if names.is_empty() {
             reserved_asset_for_type(kind)
@@ -844,7 +992,7 @@ impl Engine {
         }
     }
 
-    fn mask_theme<L: GameLogic + ?Sized>(&self, logic: &L, theme: i32, kind: i32) -> i32 {
+    pub(crate) fn mask_theme<L: GameLogic + ?Sized>(&self, logic: &L, theme: i32, kind: i32) -> i32 {
         if self.restrict_themes && !logic.should_preserve_type_themes(kind) {
             0
         } else {
@@ -941,7 +1089,7 @@ impl Engine {
         self.bg_pct_x = self.rand_gen.rand01();
         self.grid_size = self.main_width * self.main_height;
         self.grid = Grid::new(self.main_width, self.main_height);
-        self.background_index = self.rand_gen.randn(logic.background_count());
+        self.background_index = self.rand_gen.randn(logic.backgrounds().len() as i32);
         self.entities.clear();
         let a_r = 0.4f32;
         let (ax, ay) = if self.random_agent_start {

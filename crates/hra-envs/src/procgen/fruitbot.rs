@@ -109,7 +109,7 @@ impl FruitBot {
 }
 
 impl GameLogic for FruitBot {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         TOPDOWN_BACKGROUNDS
     }
 

@@ -48,7 +48,7 @@ impl Heist {
 }
 
 impl GameLogic for Heist {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         TOPDOWN_BACKGROUNDS
     }
 

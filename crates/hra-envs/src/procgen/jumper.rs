@@ -183,7 +183,7 @@ impl Jumper {
 }
 
 impl GameLogic for Jumper {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         PLATFORM_BACKGROUNDS
     }
 

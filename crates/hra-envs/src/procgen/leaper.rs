@@ -129,7 +129,7 @@ fn decay_vel(vel: &mut f32) {
 }
 
 impl GameLogic for Leaper {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         TOPDOWN_BACKGROUNDS
     }
 

@@ -37,7 +37,7 @@ impl Maze {
 }
 
 impl GameLogic for Maze {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         TOPDOWN_BACKGROUNDS
     }
 

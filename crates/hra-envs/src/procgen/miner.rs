@@ -125,7 +125,7 @@ fn is_round(kind: i32) -> bool {
 }
 
 impl GameLogic for Miner {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         PLATFORM_BACKGROUNDS
     }
 

@@ -206,7 +206,7 @@ impl Ninja {
 }
 
 impl GameLogic for Ninja {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         PLATFORM_BACKGROUNDS
     }
 

@@ -93,7 +93,7 @@ impl Plunder {
 }
 
 impl GameLogic for Plunder {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         WATER_SURFACE_BACKGROUNDS
     }
 

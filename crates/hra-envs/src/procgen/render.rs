@@ -31,6 +31,9 @@ use super::art::{self, Art, Rgb, Sprite, TEX};
 use super::engine::{
     EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ, ceil_f32, floor_f32,
 };
+use super::assets::ProcgenAssets;
+use super::draw;
+use super::painter::{Painter, rgb32_to_rgb888};
 use super::{ProcgenGame, bigfish, bossfight, heist, maze};
 
 /// Side of the observation in pixels (procgen's `RES_W`, `RES_H`).
@@ -139,6 +142,25 @@ impl View {
             (self.view_dim - y) * self.unit + self.y_off,
         )
     }
+}
+
+/// Draws `game` as procgen 0.10.7 draws it (`Game::render_to_buf` without antialiasing, then
+/// `bgr32_to_rgb888`), `size × size` RGB bytes into `out`, on the real `assets` (see `draw.rs`).
+pub fn render_procgen_into(game: &ProcgenGame, assets: &ProcgenAssets, size: usize, out: &mut [u8]) {
+    assert_eq!(out.len(), size * size * 3, "render buffer size");
+    let mut buf = vec![0xff00_0000u32; size * size];
+    {
+        let mut p = Painter::new(&mut buf, size, size);
+        draw::game_draw(game.logic(), &game.engine, View::of(game, size), assets, &mut p);
+    }
+    rgb32_to_rgb888(&buf, out);
+}
+
+/// [`render_procgen_into`] into a new buffer.
+pub fn render_procgen(game: &ProcgenGame, assets: &ProcgenAssets, size: usize) -> Vec<u8> {
+    let mut out = vec![0; size * size * 3];
+    render_procgen_into(game, assets, size, &mut out);
+    out
 }
 
 /// The pixels `lo..hi` whose centres lie in `[a, a + len)`, clipped to `0..size`.

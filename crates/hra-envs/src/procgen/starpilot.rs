@@ -283,7 +283,7 @@ impl StarPilot {
 }
 
 impl GameLogic for StarPilot {
-    fn background_count(&self) -> i32 {
+    fn backgrounds(&self) -> &'static [&'static str] {
         SPACE_BACKGROUNDS
     }
 

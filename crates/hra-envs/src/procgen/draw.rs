@@ -1,0 +1,294 @@
+//! Procgen's pictures drawn as procgen 0.10.7 draws them: `BasicAbstractGame::game_draw` and its
+//! parts on the real assets ([`ProcgenAssets`]) through the Qt raster emulation of
+//! [`Painter`](super::painter::Painter).
+//!
+//! `game_draw` = `draw_background` then `draw_foreground`; each is a [`GameLogic`] method whose
+//! default calls the `basic_*` function here (the C++ base class), so a game overrides only what
+//! its C++ overrides, in its own file:
+//!
+//! 1. `draw_background`: black, then the level's background image over the world rectangle,
+//!    scaled to the world's height and shifted by `bg_pct_x` (or tiled when `bg_tile_ratio < 0`);
+//! 2. `draw_foreground`: entities with `render_z == -1`, the grid (every cell in view, through
+//!    `draw_image` with `RENDER_EPS` growth), entities with `render_z` 0 then 1;
+//! 3. `draw_image`: `image_for_type` (negative: nothing), types ≥ 100 through `draw_grid_obj`,
+//!    others the PNG of `asset_for_type(type)[theme]` (mirrored when `is_reflected`), placed in
+//!    `adjusted_image_rect`, at the entity's `alpha`, rotated about its centre by `rotation`, or
+//!    tiled by `tile_aspect_ratio`.
+
+use super::assets::{Image, ProcgenAssets};
+use super::engine::{Engine, Entity, GameLogic, INVALID_OBJ, SPACE};
+use super::painter::{Painter, RectF};
+use super::render::{RENDER_EPS, View};
+
+/// Grid ids from here on have no PNG (`USE_ASSET_THRESHOLD`): `draw_grid_obj` draws them.
+pub(crate) const USE_ASSET_THRESHOLD: i32 = 100;
+/// Image index stride between themes (`MAX_ASSETS`).
+const MAX_ASSETS: i32 = 100;
+
+/// One picture being drawn: the painter, the frame's view (`prepare_for_drawing`) and the assets.
+pub(crate) struct Frame<'a, 'p> {
+    /// Where to draw.
+    pub p: &'a mut Painter<'p>,
+    /// World-to-pixel mapping of this frame.
+    pub view: View,
+    /// The imported pictures.
+    pub assets: &'a ProcgenAssets,
+}
+
+impl<'a> Frame<'a, '_> {
+    /// `get_screen_rect` in Qt's coordinates.
+    pub fn screen_rect(&self, x: f32, y: f32, dx: f32, dy: f32, eps: f32) -> RectF {
+        let r = self.view.screen_rect(x, y, dx, dy, eps);
+        RectF::from_f32(r.x, r.y, r.w, r.h)
+    }
+
+    /// `get_abs_rect`: a box in fractions of `view_dim` (HUD items).
+    pub fn abs_rect(&self, x: f32, y: f32, dx: f32, dy: f32) -> RectF {
+        let u = self.view.unit;
+        RectF::from_f32(x * u, y * u, dx * u, dy * u)
+    }
+
+    /// `get_object_rect`: where an entity is drawn (before rotation).
+    pub fn object_rect(&self, e: &Entity) -> RectF {
+        let r = self.view.object_rect(e);
+        RectF::from_f32(r.x, r.y, r.w, r.h)
+    }
+
+    /// The sprite `rel`, mirrored when `reflected`.
+    pub fn sprite(&self, rel: &str, reflected: bool) -> &'a Image {
+        let assets: &'a ProcgenAssets = self.assets;
+        if reflected {
+            assets.mirrored(rel)
+        } else {
+            assets.image(rel)
+        }
+    }
+}
+
+/// Draws `game_draw` of `logic` in state `eng` into `p` (`size × size`).
+pub(crate) fn game_draw<L: GameLogic + ?Sized>(
+    logic: &L,
+    eng: &Engine,
+    view: View,
+    assets: &ProcgenAssets,
+    p: &mut Painter<'_>,
+) {
+    let mut f = Frame { p, view, assets };
+    logic.game_draw(eng, &mut f);
+}
+
+/// `BasicAbstractGame::game_draw`.
+pub(crate) fn basic_game_draw<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
+    logic.draw_background(eng, f);
+    logic.draw_foreground(eng, f);
+}
+
+/// `BasicAbstractGame::draw_background`.
+pub(crate) fn basic_draw_background<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
+    let (w, h) = (f.p.width() as f64, f.p.height() as f64);
+    f.p.fill_rect(RectF::new(0.0, 0.0, w, h), [0, 0, 0], 255);
+    let (mw, mh) = (eng.main_width as f32, eng.main_height as f32);
+    let main = f.screen_rect(0.0, mh, mw, mh, 0.0);
+    let path = logic.backgrounds()[eng.background_index as usize];
+    let assets: &ProcgenAssets = f.assets;
+    let bg = assets.background(path);
+    let tile_ratio = logic.bg_tile_ratio();
+    if tile_ratio < 0.0 {
+        tile_image(f.p, bg, main, tile_ratio, true);
+    } else {
+        let bgw = bg.width as f32;
+        let bgh = bg.height as f32;
+        let bg_ar = bgw / bgh;
+        let world_ar = (f64::from(eng.main_width) / f64::from(eng.main_height)) as f32;
+        let extra_w = bg_ar - world_ar;
+        let offset_x = eng.bg_pct_x * extra_w;
+        let r = adjust_rect(
+            main,
+            RectF::from_f32(-offset_x, 0.0, bg_ar / world_ar, 1.0),
+        );
+        f.p.draw_image(r, bg, true);
+    }
+}
+
+/// `adjust_rect` of `qt-utils.h`: `adj` in fractions of `rect`.
+pub(crate) fn adjust_rect(rect: RectF, adj: RectF) -> RectF {
+    RectF::new(
+        rect.x + adj.x * rect.w,
+        rect.y + adj.y * rect.h,
+        adj.w * rect.w,
+        adj.h * rect.h,
+    )
+}
+
+/// `BasicAbstractGame::draw_foreground` (without `paint_vel_info`, which the envs leave off).
+pub(crate) fn basic_draw_foreground<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
+    draw_entities(logic, eng, f, -1);
+    let (lx, hx, ly, hy) = if f.view.center_agent {
+        let margin = eng.visibility / 2.0 + 1.0;
+        (
+            (f.view.center_x - margin) as i32,
+            (f.view.center_x + margin) as i32,
+            (f.view.center_y - margin) as i32,
+            (f.view.center_y + margin) as i32,
+        )
+    } else {
+        (0, eng.main_width - 1, 0, eng.main_height - 1)
+    };
+    for x in lx..=hx {
+        for y in ly..=hy {
+            let kind = eng.grid.get(x, y).unwrap_or(eng.out_of_bounds_object);
+            if kind == INVALID_OBJ {
+                continue;
+            }
+            let theme = logic.theme_for_grid_obj(eng, kind);
+            let r = f.screen_rect(x as f32, (y + 1) as f32, 1.0, 1.0, RENDER_EPS);
+            draw_image(logic, eng, f, r, 0.0, false, kind, theme, 1.0, 0.0);
+        }
+    }
+    draw_entities(logic, eng, f, 0);
+    draw_entities(logic, eng, f, 1);
+}
+
+/// `draw_entities`: every entity of layer `render_z`, in list order.
+pub(crate) fn draw_entities<L: GameLogic + ?Sized>(
+    logic: &L,
+    eng: &Engine,
+    f: &mut Frame,
+    render_z: i32,
+) {
+    for e in &eng.entities {
+        if e.render_z == render_z {
+            draw_entity(logic, eng, f, e);
+        }
+    }
+}
+
+/// `draw_entity`.
+pub(crate) fn draw_entity<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame, e: &Entity) {
+    if logic.should_draw_entity(eng, e) {
+        let r = f.object_rect(e);
+        let tile_ratio = logic.tile_aspect_ratio(e);
+        draw_image(
+            logic,
+            eng,
+            f,
+            r,
+            e.rotation,
+            e.is_reflected,
+            e.image_type,
+            e.image_theme,
+            e.alpha,
+            tile_ratio,
+        );
+    }
+}
+
+/// The PNG procgen draws for image index `type + theme × 100` (`lookup_asset`'s path), or `None`
+/// for a type with no PNG.
+pub(crate) fn asset_path<L: GameLogic + ?Sized>(
+    logic: &L,
+    eng: &Engine,
+    img_type: i32,
+    theme: i32,
+) -> Option<&'static str> {
+    let img_idx = img_type + theme * MAX_ASSETS;
+    let kind = img_idx % MAX_ASSETS;
+    let theme = eng.mask_theme(logic, img_idx / MAX_ASSETS, kind);
+    let names = Engine::assets_of(logic, kind);
+    names.get(theme as usize).map(|a| a.0)
+}
+
+/// `BasicAbstractGame::draw_image`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn draw_image<L: GameLogic + ?Sized>(
+    logic: &L,
+    eng: &Engine,
+    f: &mut Frame,
+    base_rect: RectF,
+    rotation: f32,
+    is_reflected: bool,
+    base_type: i32,
+    theme: i32,
+    alpha: f32,
+    tile_ratio: f32,
+) {
+    let img_type = logic.image_for_type(eng, base_type);
+    if img_type < 0 {
+        return;
+    }
+    if img_type >= USE_ASSET_THRESHOLD {
+        if img_type != SPACE {
+            logic.draw_grid_obj(eng, f, base_rect, img_type, theme);
+        }
+        return;
+    }
+    let rect = logic.adjusted_image_rect(eng, img_type, base_rect);
+    let Some(path) = asset_path(logic, eng, img_type, theme) else {
+        // a type without a PNG would be drawn with a generated asset (`AssetGen`); no game
+        // that hra ports draws one
+        debug_assert!(false, "type {img_type} has no PNG");
+        return;
+    };
+    let img = f.sprite(path, is_reflected);
+    if alpha != 1.0 {
+        f.p.save();
+        f.p.set_opacity(f64::from(alpha));
+    }
+    if rotation == 0.0 {
+        tile_image(f.p, img, rect, tile_ratio, false);
+    } else {
+        f.p.save();
+        let (cx, cy) = rect.center();
+        f.p.translate(cx, cy);
+        f.p.rotate(f64::from(rotation * 180.0 / std::f32::consts::PI));
+        f.p.draw_image(
+            RectF::new(-rect.w / 2.0, -rect.h / 2.0, rect.w, rect.h),
+            img,
+            false,
+        );
+        f.p.restore();
+    }
+    if alpha != 1.0 {
+        f.p.restore();
+    }
+}
+
+/// `BasicAbstractGame::tile_image`: `rect` filled with copies of `img` side by side
+/// (`tile_ratio > 0`) or stacked (`< 0`), each `|tile_ratio|` times as wide (tall) as the other
+/// side; `0` draws it once.
+pub(crate) fn tile_image(p: &mut Painter<'_>, img: &Image, rect: RectF, tile_ratio: f32, opaque: bool) {
+    if tile_ratio == 0.0 {
+        p.draw_image(rect, img, opaque);
+        return;
+    }
+    // the C++ computes in float from qreal rect sides
+    let (rw, rh) = (rect.w as f32, rect.h as f32);
+    if tile_ratio < 0.0 {
+        let ratio = -tile_ratio;
+        let num = ((rh / (rw * ratio)) as i32).max(1);
+        let tile_h = rh / num as f32;
+        let tile_w = rw;
+        for i in 0..num {
+            let r = RectF::new(
+                rect.x,
+                rect.y + f64::from(tile_h * i as f32),
+                f64::from(tile_w),
+                f64::from(tile_h),
+            );
+            p.draw_image(r, img, opaque);
+        }
+    } else {
+        let num = ((rw / (rh * tile_ratio)) as i32).max(1);
+        let tile_w = rw / num as f32;
+        let tile_h = rh;
+        for i in 0..num {
+            let r = RectF::new(
+                rect.x + f64::from(tile_w * i as f32),
+                rect.y,
+                f64::from(tile_w),
+                f64::from(tile_h),
+            );
+            p.draw_image(r, img, opaque);
+        }
+    }
+}
