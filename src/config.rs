@@ -14,7 +14,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use hra_envs::{EnvSpec, LevelSampler, ObsMode, VecEnvConfig};
+use hra_envs::{Art, EnvSpec, LevelSampler, ObsMode, VecEnvConfig};
 use hra_nets::{NetConfig, NetField};
 use hra_ppo::{
     AdvantageConfig, ConfigError, PpoConfig, ResolvedTrainer, TrainerConfig, TrainerField,
@@ -111,6 +111,11 @@ pub struct EnvConfig {
     /// id `procgen-<game>-hard-v0` when the config is resolved (docs/envs/procgen.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub distribution_mode: Option<String>,
+    /// How Procgen envs draw: `"procgen"` (procgen's own pictures, imported with `hra env assets
+    /// procgen`; the paper presets' choice) or `"hra"` (hra's own art, no assets needed). A run
+    /// record without the field is `"hra"`: every run made before the choice existed.
+    #[serde(default)]
+    pub art: Art,
 }
 
 impl EnvConfig {
@@ -329,6 +334,9 @@ pub struct ResolvedFacts {
     pub batch_size: usize,
     /// Transitions per minibatch.
     pub minibatch_size: usize,
+    /// SHA-256 of the imported Procgen assets' `manifest.json` when `env.art = "procgen"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub procgen_assets: Option<String>,
 }
 
 /// A level range `start .. start + count`; `count = 0` means unbounded.
@@ -356,8 +364,15 @@ impl RunConfig {
         }
         let spec = hra_envs::spec(&self.env.id, self.env.obs)
             .map_err(|e| InputError::new(format!("env.id: {e}")))?;
+        if self.env.art == Art::Procgen && hra_envs::procgen::parse_env_id(&self.env.id).is_none() {
+            return Err(InputError::new(format!(
+                "env.art: \"procgen\" is only for procgen-* envs, not {}; set \"hra\" or remove the field",
+                self.env.id
+            )));
+        }
         let mut vec_env =
             VecEnvConfig::new(&self.env.id, self.env.obs, self.ppo.num_envs, self.seed);
+        vec_env.art = self.env.art;
         vec_env.levels = LevelSampler::train(self.env.level_start, self.env.num_levels)
             .map_err(|e| InputError::new(format!("env.level_start/env.num_levels: {e}")))?;
         let trainer = TrainerConfig {
@@ -387,7 +402,29 @@ impl RunConfig {
 }
 
 impl ResolvedRun {
-    /// The record written as the run directory's `config.json`.
+    /// The imported Procgen assets' manifest hash when the run draws procgen's pictures
+    /// (`env.art = "procgen"`), `None` for hra's art. Commands that draw call this before any
+    /// work, so a missing or damaged import stops them with one line naming the fix.
+    ///
+    /// # Errors
+    /// An [`InputError`] naming `hra env assets procgen`.
+    pub fn procgen_assets(&self) -> Result<Option<String>> {
+        art_assets(self.config.env.art)
+    }
+
+    /// The record written as the run directory's `config.json`; `procgen_assets` is
+    /// [`ResolvedRun::procgen_assets`]'s hash.
+    pub fn record_with(&self, procgen_assets: Option<String>) -> RunRecord {
+        RunRecord {
+            resolved: ResolvedFacts {
+                procgen_assets,
+                ..self.record().resolved
+            },
+            ..self.record()
+        }
+    }
+
+    /// The record written as the run directory's `config.json`, without the assets' hash.
     pub fn record(&self) -> RunRecord {
         let heads = self.trainer.heads();
         let ppo = &self.config.ppo;
@@ -406,6 +443,7 @@ impl ResolvedRun {
                 updates: self.trainer.total_updates(),
                 batch_size: ppo.batch_size(),
                 minibatch_size: ppo.minibatch_size(),
+                procgen_assets: None,
             },
         }
     }
@@ -452,6 +490,7 @@ mod tests {
                 level_start: 0,
                 num_levels: 0,
                 distribution_mode: None,
+                art: Art::Hra,
             },
             net: NetConfig::default(),
             advantage: AdvantageConfig::default(),
@@ -563,5 +602,19 @@ mod tests {
                 .to_string()
                 .contains("not a section")
         );
+    }
+}
+
+/// The manifest hash of the imported Procgen assets when `art` is `Art::Procgen` (loading and
+/// checking them once per process), `None` for `Art::Hra`.
+///
+/// # Errors
+/// An [`InputError`] naming `hra env assets procgen` when they are missing or damaged.
+pub fn art_assets(art: Art) -> Result<Option<String>> {
+    match art {
+        Art::Hra => Ok(None),
+        Art::Procgen => hra_envs::procgen::assets::ProcgenAssets::shared()
+            .map(|a| Some(a.manifest_hash().to_string()))
+            .map_err(|e| InputError::new(format!("env.art = \"procgen\": {e}"))),
     }
 }

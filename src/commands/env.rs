@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use hra_envs::minigrid::trace;
 use hra_envs::procgen;
-use hra_envs::{LevelSampler, ObsMode, VecEnvConfig, bench};
+use hra_envs::{Art, LevelSampler, ObsMode, RgbImage, VecEnvConfig, bench};
 
 use crate::InputError;
 
@@ -28,8 +28,12 @@ pub enum EnvCommand {
     Replay(ReplayArgs),
     /// Measure steps/s (random actions, resets included) single-threaded and via VecEnv.
     Bench(BenchArgs),
-    /// Print the ASCII rendering of a level.
+    /// Print the ASCII rendering of a level, or write what the agent sees as a PNG (--png).
     Show(ShowArgs),
+    /// Replay a procgen trace and write the observations after chosen steps as one PNG strip.
+    Frames(FramesArgs),
+    /// Import procgen's pictures from the pinned procgen 0.10.7 wheel into the user's cache.
+    Assets(AssetsArgs),
     /// Run a policy for N episodes: achievement success rates, Crafter score, returns, lengths.
     Stats(super::env_stats::Args),
 }
@@ -40,6 +44,8 @@ pub fn run(args: Args) -> anyhow::Result<ExitCode> {
         EnvCommand::Replay(a) => replay(a),
         EnvCommand::Bench(a) => bench_cmd(a),
         EnvCommand::Show(a) => show(a),
+        EnvCommand::Frames(a) => frames(a),
+        EnvCommand::Assets(a) => assets(a),
         EnvCommand::Stats(a) => super::env_stats::run(a),
     }
 }
@@ -136,6 +142,9 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 1_000_000)]
     steps: u64,
     /// Observation mode (default: symbolic where the env has it, else rgb, as for procgen).
+    /// How procgen envs draw: procgen (its real pictures; needs `hra env assets procgen`) or hra.
+    #[arg(long, default_value = "procgen", value_parser = ["procgen", "hra"])]
+    art: String,
     #[arg(long, value_parser = ["symbolic", "rgb"])]
     obs: Option<String>,
     /// Envs in the VecEnv rows.
@@ -190,12 +199,15 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
             "--threads takes thread counts of at least 1, e.g. --threads 1,2",
         ));
     }
-    let mut env = hra_envs::make(&args.env_id, obs).map_err(|e| InputError::new(e.to_string()))?;
+    let art = art_for(&args.env_id, &args.art)?;
+    let mut env =
+        hra_envs::make_with(&args.env_id, obs, art).map_err(|e| InputError::new(e.to_string()))?;
     println!(
-        "hra env bench {}  obs={} {:?}  random actions, resets included",
+        "hra env bench {}  obs={} {:?}  art={}  random actions, resets included",
         args.env_id,
         obs.name(),
-        env.spec().obs_shape
+        env.spec().obs_shape,
+        art.name()
     );
     println!(
         "{:<28} {:>12} {:>9} {:>9} {:>14} {:>16}",
@@ -224,6 +236,7 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
             threads,
             min_envs_per_thread: 1,
             levels: LevelSampler::train(0, 0).context("level range")?,
+            art,
             ..VecEnvConfig::new(&args.env_id, obs, args.envs, args.seed)
         };
         let (run, per_cpu) =
@@ -250,7 +263,7 @@ fn bench_cmd(args: BenchArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// `hra env show ENV_ID --seed S`
+/// `hra env show ENV_ID --seed S [--png FILE [--scale K] [--art procgen|hra]]`
 #[derive(clap::Args, Debug)]
 pub struct ShowArgs {
     /// Registered env id.
@@ -258,9 +271,65 @@ pub struct ShowArgs {
     /// Level seed (`reset(seed=S)`).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Write the observation the agent sees after the reset (64×64 for procgen) to this PNG
+    /// instead of printing the level.
+    #[arg(long, value_name = "FILE")]
+    png: Option<PathBuf>,
+    /// With --png: enlarge each pixel to K×K.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    scale: usize,
+    /// With --png, for procgen envs: draw procgen's real pictures (needs `hra env assets
+    /// procgen`) or hra's own art.
+    #[arg(long, default_value = "procgen", value_parser = ["procgen", "hra"])]
+    art: String,
+}
+
+/// The art a procgen command draws with: `name` for procgen ids, hra's for other families.
+fn art_for(env_id: &str, name: &str) -> anyhow::Result<Art> {
+    if procgen::parse_env_id(env_id).is_none() {
+        return Ok(Art::Hra);
+    }
+    let art = Art::parse(name).map_err(|e| InputError::new(format!("--art: {e}")))?;
+    crate::config::art_assets(art).map_err(|e| InputError::new(format!("--art {name}: {e:#}")))?;
+    Ok(art)
+}
+
+/// Writes `img` enlarged `scale` times as a PNG at `path` (temp file + rename).
+fn write_png(path: &std::path::Path, img: &RgbImage, scale: usize) -> anyhow::Result<()> {
+    let bytes = img.upscaled(scale).to_png();
+    super::train::write_atomic(path, &bytes)
 }
 
 fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {
+    if let Some(path) = &args.png {
+        if args.scale == 0 || args.scale > 64 {
+            return Err(InputError::new("--scale takes 1..=64, e.g. --scale 4"));
+        }
+        let art = art_for(&args.env_id, &args.art)?;
+        let mut env = hra_envs::make_with(&args.env_id, ObsMode::Rgb, art)
+            .map_err(|e| InputError::new(e.to_string()))?;
+        env.try_reset(args.seed)
+            .with_context(|| format!("generating {} seed {}", args.env_id, args.seed))?;
+        let [h, w, _] = env.spec().obs_shape;
+        let mut pixels = vec![0; env.spec().obs_len()];
+        env.observe(&mut pixels);
+        let img = RgbImage {
+            width: w,
+            height: h,
+            pixels,
+        };
+        write_png(path, &img, args.scale)?;
+        println!(
+            "{}  seed {}  art {}: {}x{} observation -> {}",
+            args.env_id,
+            args.seed,
+            art.name(),
+            w * args.scale,
+            h * args.scale,
+            path.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
     if hra_envs::minigrid::IDS.contains(&args.env_id.as_str()) {
         let mut env = hra_envs::minigrid::MiniGrid::new(&args.env_id, ObsMode::Symbolic)
             .map_err(|e| InputError::new(e.to_string()))?;
@@ -297,5 +366,139 @@ fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {
     })?;
     println!("{}  seed {}", args.env_id, args.seed);
     println!("{text}");
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hra env frames TRACE --at 0,1,2,5 --out STRIP.png [--art procgen|hra] [--scale K]`
+#[derive(clap::Args, Debug)]
+pub struct FramesArgs {
+    /// A procgen trace (crates/hra-envs/tests/data/procgen/*.json.gz or a recorder's JSON).
+    trace: PathBuf,
+    /// Steps after which to take the observation (0: after the reset), increasing; the strip
+    /// holds frame k at x = 64k. After a step that ends an episode the observation is the next
+    /// episode's first, as the real package returns it.
+    #[arg(long, value_delimiter = ',', required = true)]
+    at: Vec<usize>,
+    /// The PNG strip to write.
+    #[arg(long, value_name = "FILE")]
+    out: PathBuf,
+    /// procgen (its real pictures; needs `hra env assets procgen`) or hra (hra's own art).
+    #[arg(long, default_value = "procgen", value_parser = ["procgen", "hra"])]
+    art: String,
+    /// Enlarge each pixel to K×K.
+    #[arg(long, default_value_t = 1, value_name = "K")]
+    scale: usize,
+}
+
+fn frames(args: FramesArgs) -> anyhow::Result<ExitCode> {
+    let text = procgen::read_trace_file(&args.trace)
+        .map_err(|e| InputError::new(format!("{}: {e}", args.trace.display())))?;
+    let trace = procgen::Trace::parse(&text)
+        .map_err(|e| InputError::new(format!("{}: {e}", args.trace.display())))?;
+    if args.at.windows(2).any(|w| w[0] >= w[1]) {
+        return Err(InputError::new(
+            "--at takes increasing steps, e.g. --at 0,1,2,5",
+        ));
+    }
+    let last = *args.at.last().expect("clap requires --at");
+    if last > trace.steps.len() {
+        return Err(InputError::new(format!(
+            "--at {last}: {} holds {} steps; ask for steps up to {}",
+            args.trace.display(),
+            trace.steps.len(),
+            trace.steps.len()
+        )));
+    }
+    if args.scale == 0 || args.scale > 64 {
+        return Err(InputError::new("--scale takes 1..=64, e.g. --scale 4"));
+    }
+    let art = Art::parse(&args.art).map_err(|e| InputError::new(format!("--art: {e}")))?;
+    let assets = match art {
+        Art::Procgen => Some(
+            procgen::assets::ProcgenAssets::shared()
+                .map_err(|e| InputError::new(format!("--art procgen: {e}")))?,
+        ),
+        Art::Hra => None,
+    };
+    let options = trace
+        .options()
+        .map_err(|e| InputError::new(format!("{}: {e}", args.trace.display())))?;
+    let mut game = procgen::ProcgenGame::new(options)
+        .map_err(|e| InputError::new(format!("{}: {e}", args.trace.display())))?;
+    let size = procgen::render::OBS_SIZE;
+    let mut shots = Vec::with_capacity(args.at.len());
+    let mut t = 0;
+    for &at in &args.at {
+        while t < at {
+            game.act(trace.steps[t].a);
+            t += 1;
+        }
+        let pixels = match &assets {
+            Some(a) => procgen::render::render_procgen(&game, a, size),
+            None => procgen::render::render(&game, size),
+        };
+        shots.push(RgbImage {
+            width: size,
+            height: size,
+            pixels,
+        });
+    }
+    write_png(&args.out, &RgbImage::strip(&shots), args.scale)?;
+    println!(
+        "{}: {} frames (after steps {}) art {} -> {}",
+        args.trace.display(),
+        shots.len(),
+        args.at
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+            .join(","),
+        art.name(),
+        args.out.display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `hra env assets procgen [--wheel FILE]`
+#[derive(clap::Args, Debug)]
+pub struct AssetsArgs {
+    /// Which assets: `procgen` (the only family with imported pictures).
+    #[arg(value_parser = ["procgen"])]
+    family: String,
+    /// The procgen 0.10.7 wheel (procgen-0.10.7-cp310-cp310-manylinux_2_17_x86_64…whl); without
+    /// it, pip fetches it.
+    #[arg(long, value_name = "FILE")]
+    wheel: Option<PathBuf>,
+}
+
+fn assets(args: AssetsArgs) -> anyhow::Result<ExitCode> {
+    use procgen::assets;
+    debug_assert_eq!(args.family, "procgen");
+    let root = assets::cache_root().map_err(|e| InputError::new(e.to_string()))?;
+    let fetched;
+    let wheel = match &args.wheel {
+        Some(w) => w.as_path(),
+        None => {
+            let dir = root.join("downloads");
+            println!(
+                "fetching {} with pip into {}",
+                assets::WHEEL_FILE,
+                dir.display()
+            );
+            fetched = assets::fetch_wheel(&dir).map_err(|e| InputError::new(e.to_string()))?;
+            fetched.as_path()
+        }
+    };
+    let manifest =
+        assets::import_wheel(wheel, &root).map_err(|e| InputError::new(e.to_string()))?;
+    // Read back through the loader every drawing command uses: the import is checked end to end.
+    let loaded = assets::ProcgenAssets::load(&root).map_err(|e| InputError::new(e.to_string()))?;
+    println!(
+        "imported {} procgen {} assets into {} (manifest sha256 {}; authors and licences in ASSET_LICENSES.md there)",
+        manifest.files.len(),
+        assets::PROCGEN_VERSION,
+        assets::assets_dir(&root).display(),
+        loaded.manifest_hash()
+    );
     Ok(ExitCode::SUCCESS)
 }

@@ -150,6 +150,10 @@ struct EvalReport {
     update: usize,
     global_step: u64,
     env: String,
+    /// How the env drew its observations (`env.art`) and the assets' manifest hash.
+    art: hra_envs::Art,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    procgen_assets: Option<String>,
     backend: Backend,
     greedy: bool,
     seed: u64,
@@ -239,6 +243,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         })?,
     };
     let resolved = cfg.resolve()?;
+    let procgen_assets = resolved.procgen_assets()?;
     let cfg = &resolved.config;
     let levels = parse_levels(&args.levels, resolved.vec_env.levels)?;
     let episodes = args.episodes.unwrap_or(if cfg.eval.episodes > 0 {
@@ -265,6 +270,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let spec = EvalSpec {
         env_id: cfg.env.id.clone(),
         obs: cfg.env.obs,
+        art: cfg.env.art,
         levels,
         episodes,
         num_envs: cfg.ppo.num_envs,
@@ -296,6 +302,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
         update: checkpoint.state.update,
         global_step: checkpoint.state.global_step,
         env: cfg.env.id.clone(),
+        art: cfg.env.art,
+        procgen_assets,
         backend: cfg.backend,
         greedy: args.greedy,
         seed: args.seed,

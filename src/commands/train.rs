@@ -206,13 +206,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let value = config::load_value(path, &args.sets)?;
     let cfg: RunConfig = config::from_value(value, &origin)?;
     let resolved = cfg.resolve()?;
-    let resolved_json = serde_json::to_string_pretty(&resolved.record())
-        .context("serialising the resolved config")?;
-    let cfg = &resolved.config;
     if args.check {
+        let resolved_json = serde_json::to_string_pretty(&resolved.record())
+            .context("serialising the resolved config")?;
         println!("{resolved_json}");
         return Ok(ExitCode::SUCCESS);
     }
+    let procgen_assets = resolved.procgen_assets()?;
+    let resolved_json = serde_json::to_string_pretty(&resolved.record_with(procgen_assets))
+        .context("serialising the resolved config")?;
+    let cfg = &resolved.config;
 
     let run_dir = match &args.out {
         Some(dir) => dir.clone(),
@@ -274,7 +277,7 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         )));
     }
     let resolved = cfg.resolve()?;
-    let now = resolved.record();
+    let now = resolved.record_with(resolved.procgen_assets()?);
     // The saved facts as this hra resolves them, but for the version and (when --set changed the
     // config, e.g. extended the run) the number of updates, which total_steps sets.
     let same_resolution = ResolvedFacts {
@@ -464,6 +467,7 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
                 let spec = hra_ppo::EvalSpec {
                     env_id: cfg.env.id.clone(),
                     obs: cfg.env.obs,
+                    art: cfg.env.art,
                     levels,
                     episodes: cfg.eval.episodes,
                     num_envs: cfg.ppo.num_envs,
@@ -523,6 +527,8 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
         "backend": cfg.backend,
         "threads": cfg.threads,
         "env": cfg.env.id,
+        "art": cfg.env.art,
+        "procgen_assets": config::art_assets(cfg.env.art)?,
         "mode": cfg.advantage.mode,
         "head_gammas": heads.head_gammas.as_slice(),
         "weights": heads.weights,

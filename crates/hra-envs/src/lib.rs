@@ -151,6 +151,41 @@ pub struct RgbImage {
 }
 
 impl RgbImage {
+    /// The image as a PNG file's bytes (8-bit RGB).
+    pub fn to_png(&self) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut enc = png::Encoder::new(&mut out, self.width as u32, self.height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().expect("PNG header into memory");
+        writer
+            .write_image_data(&self.pixels)
+            .expect("RGB pixels of the stated size");
+        writer.finish().expect("PNG into memory");
+        out
+    }
+
+    /// Pictures of equal height side by side, left to right (a strip of frames).
+    pub fn strip(frames: &[RgbImage]) -> Self {
+        let height = frames.first().map_or(0, |f| f.height);
+        assert!(
+            frames.iter().all(|f| f.height == height),
+            "frames of one height"
+        );
+        let width = frames.iter().map(|f| f.width).sum();
+        let mut pixels = Vec::with_capacity(width * height * 3);
+        for y in 0..height {
+            for f in frames {
+                pixels.extend_from_slice(&f.pixels[y * f.width * 3..(y + 1) * f.width * 3]);
+            }
+        }
+        Self {
+            width,
+            height,
+            pixels,
+        }
+    }
+
     /// The image scaled up `factor` times by repeating pixels (crisp pixel art in GIFs).
     pub fn upscaled(&self, factor: usize) -> Self {
         let factor = factor.max(1);
@@ -324,6 +359,18 @@ pub enum EnvError {
         /// What could not be placed.
         reason: String,
     },
+    /// `env.art` is neither `"hra"` nor `"procgen"`.
+    #[error("unknown env.art `{0}`: use \"procgen\" (procgen's own pictures) or \"hra\"")]
+    UnknownArt(String),
+    /// `env.art = "procgen"` for an env that is not a Procgen game.
+    #[error(
+        "env.art = \"procgen\" is only for procgen-* envs, not `{0}`: use \"hra\" or leave env.art out"
+    )]
+    ArtNotForEnv(String),
+    /// Procgen's assets are missing or damaged (the [`procgen::assets::AssetError`] message,
+    /// which names the fix).
+    #[error("{0}")]
+    Assets(String),
     /// A constructor argument is out of range (level ranges, vector sizes, buffer shapes).
     #[error("invalid configuration: {0}")]
     InvalidConfig(String),
@@ -379,6 +426,67 @@ fn unknown_env(id: &str) -> EnvError {
         id: id.to_string(),
         known: registered_ids().join(", "),
     })
+}
+
+/// How Procgen envs draw their observations (`env.art` in configs, `--art` on the command line).
+///
+/// `Procgen` draws procgen 0.10.7's own pictures from the user's imported assets (`hra env
+/// assets procgen`); `Hra` is hra's own flat art, which needs no assets (the fast unit tests,
+/// machines without the import, and every run made before the choice existed). Other env
+/// families have one art only and take `Hra`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Art {
+    /// hra's own pictures.
+    #[default]
+    Hra,
+    /// Procgen's real pictures, drawn as the real package draws them.
+    Procgen,
+}
+
+impl Art {
+    /// `"hra"` or `"procgen"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Art::Hra => "hra",
+            Art::Procgen => "procgen",
+        }
+    }
+
+    /// Parses `"hra"` / `"procgen"`.
+    pub fn parse(name: &str) -> Result<Self, EnvError> {
+        match name {
+            "hra" => Ok(Art::Hra),
+            "procgen" => Ok(Art::Procgen),
+            other => Err(EnvError::UnknownArt(other.to_string())),
+        }
+    }
+}
+
+/// [`make`] with the art Procgen envs draw; `Art::Procgen` loads the imported assets (once per
+/// process) and is only for `procgen-…` ids.
+///
+/// # Errors
+/// As [`make`]; [`EnvError::ArtNotForEnv`] for `Art::Procgen` with another family's id;
+/// [`EnvError::Assets`] when the assets are not imported or the cache is damaged.
+pub fn make_with(id: &str, obs: ObsMode, art: Art) -> Result<Box<dyn Env>, EnvError> {
+    match art {
+        Art::Hra => make(id, obs),
+        Art::Procgen => {
+            if procgen::parse_env_id(id).is_none() {
+                return Err(if id.starts_with("procgen-") {
+                    unknown_env(id)
+                } else {
+                    EnvError::ArtNotForEnv(id.to_string())
+                });
+            }
+            let assets = procgen::assets::ProcgenAssets::shared()
+                .map_err(|e| EnvError::Assets(e.to_string()))?;
+            Ok(Box::new(
+                procgen::ProcgenEnv::from_id(id, obs)?.with_procgen_art(assets),
+            ))
+        }
+    }
 }
 
 /// Creates the environment registered under `id`, observing in `obs` mode.

@@ -54,6 +54,8 @@ pub struct VecEnvConfig {
     pub env_id: String,
     /// Observation mode of every env.
     pub obs_mode: ObsMode,
+    /// How Procgen envs draw (see [`crate::Art`]).
+    pub art: crate::Art,
     /// Number of envs N (> 0).
     pub num_envs: usize,
     /// Run seed; every env's level stream derives from it.
@@ -74,6 +76,7 @@ impl VecEnvConfig {
         Self {
             env_id: env_id.to_string(),
             obs_mode,
+            art: crate::Art::Hra,
             num_envs,
             seed,
             levels: LevelSampler::train(0, 0).expect("0..2^63 is a valid train range"),
@@ -264,7 +267,7 @@ impl std::fmt::Debug for VecEnv {
 }
 
 impl VecEnv {
-    /// Builds the envs with [`crate::make`] and resets each to the first level of its stream.
+    /// Builds the envs with [`crate::make_with`] and resets each to the first level of its stream.
     pub fn new(config: &VecEnvConfig) -> Result<Self, EnvError> {
         if config.num_envs == 0 {
             return Err(EnvError::InvalidConfig(
@@ -272,7 +275,7 @@ impl VecEnv {
             ));
         }
         let envs = (0..config.num_envs)
-            .map(|_| crate::make(&config.env_id, config.obs_mode))
+            .map(|_| crate::make_with(&config.env_id, config.obs_mode, config.art))
             .collect::<Result<Vec<_>, _>>()?;
         Self::from_envs(envs, config)
     }

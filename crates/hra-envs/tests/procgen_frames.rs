@@ -126,7 +126,10 @@ fn procgen_frames_match_the_real_package() {
     for strip in &strips {
         let game = strip.split('-').next().unwrap().to_string();
         GameId::parse(&game).unwrap();
-        if only.as_deref().is_some_and(|o| !o.split(',').any(|g| g == game)) {
+        if only
+            .as_deref()
+            .is_some_and(|o| !o.split(',').any(|g| g == game))
+        {
             continue;
         }
         let (w, h, real) = read_png(&data().join("frames").join(strip));
@@ -165,7 +168,10 @@ fn procgen_frames_match_the_real_package() {
         let close = t.close as f64 / t.channels as f64;
         println!("{game:<10} {mae:5.2}  {:6.2} %", close * 100.0);
         if mae > MAX_MAE || close < MIN_CLOSE_SHARE {
-            failed.push(format!("{game} (MAE {mae:.2}, {:.2} % within {CLOSE})", close * 100.0));
+            failed.push(format!(
+                "{game} (MAE {mae:.2}, {:.2} % within {CLOSE})",
+                close * 100.0
+            ));
         }
     }
     assert!(

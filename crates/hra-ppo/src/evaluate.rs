@@ -20,6 +20,8 @@ pub struct EvalSpec {
     pub env_id: String,
     /// Observation mode.
     pub obs: ObsMode,
+    /// How Procgen envs draw (the run's `env.art`).
+    pub art: hra_envs::Art,
     /// The levels to play.
     pub levels: LevelSampler,
     /// Episodes to play.
@@ -70,6 +72,7 @@ pub fn evaluate_observed(
     let envs = spec.num_envs.clamp(1, spec.episodes.max(1));
     let mut config = VecEnvConfig::new(&spec.env_id, spec.obs, envs, spec.seed);
     config.levels = spec.levels;
+    config.art = spec.art;
     let mut venv = VecEnv::new(&config)?;
     let quota: Vec<usize> = (0..envs)
         .map(|i| spec.episodes / envs + usize::from(i < spec.episodes % envs))

@@ -96,7 +96,11 @@ fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> AssetError + '_ {
 
 /// The cache root: `$HRA_CACHE_DIR`, else `$XDG_CACHE_HOME/hra`, else `$HOME/.cache/hra`.
 pub fn cache_root() -> Result<PathBuf, AssetError> {
-    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    let var = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
     if let Some(dir) = var(CACHE_ENV) {
         return Ok(dir);
     }
@@ -144,7 +148,8 @@ pub fn import_wheel(wheel: &Path, root: &Path) -> Result<Manifest, AssetError> {
         });
     }
     let bad = |m: String| AssetError::BadWheel(wheel.to_path_buf(), m);
-    let mut zip = zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| bad(e.to_string()))?;
+    let mut zip =
+        zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| bad(e.to_string()))?;
     std::fs::create_dir_all(root).map_err(io_err(root))?;
     let dest = assets_dir(root);
     let tmp = root.join(format!(
@@ -165,7 +170,10 @@ pub fn import_wheel(wheel: &Path, root: &Path) -> Result<Manifest, AssetError> {
             if !rel.ends_with(".png") {
                 continue;
             }
-            if rel.split('/').any(|c| c.is_empty() || c == "." || c == "..") {
+            if rel
+                .split('/')
+                .any(|c| c.is_empty() || c == "." || c == "..")
+            {
                 return Err(bad(format!("unsafe path {name}")));
             }
             let mut data = Vec::with_capacity(entry.size() as usize);
@@ -259,7 +267,11 @@ pub fn fetch_wheel(dir: &Path) -> Result<PathBuf, AssetError> {
             }
             Ok(o) => {
                 let err = String::from_utf8_lossy(&o.stderr);
-                let last = err.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("");
+                let last = err
+                    .lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .unwrap_or("");
                 tried.push(format!("{prog}: {}", last.trim()));
             }
             Err(e) => tried.push(format!("{prog}: {e}")),
@@ -404,8 +416,9 @@ impl ProcgenAssets {
             return Err(AssetError::NotImported(dir));
         }
         let text = std::fs::read(&mpath).map_err(io_err(&mpath))?;
-        let manifest: Manifest = serde_json::from_slice(&text)
-            .map_err(|e| AssetError::Damaged(mpath.clone(), format!("unreadable manifest ({e})")))?;
+        let manifest: Manifest = serde_json::from_slice(&text).map_err(|e| {
+            AssetError::Damaged(mpath.clone(), format!("unreadable manifest ({e})"))
+        })?;
         if manifest.procgen_version != PROCGEN_VERSION {
             return Err(AssetError::OtherVersion(mpath, manifest.procgen_version));
         }

@@ -102,10 +102,7 @@ pub(crate) fn basic_draw_background<L: GameLogic + ?Sized>(logic: &L, eng: &Engi
         let world_ar = (f64::from(eng.main_width) / f64::from(eng.main_height)) as f32;
         let extra_w = bg_ar - world_ar;
         let offset_x = eng.bg_pct_x * extra_w;
-        let r = adjust_rect(
-            main,
-            RectF::from_f32(-offset_x, 0.0, bg_ar / world_ar, 1.0),
-        );
+        let r = adjust_rect(main, RectF::from_f32(-offset_x, 0.0, bg_ar / world_ar, 1.0));
         f.p.draw_image(r, bg, true);
     }
 }
@@ -164,7 +161,12 @@ pub(crate) fn draw_entities<L: GameLogic + ?Sized>(
 }
 
 /// `draw_entity`.
-pub(crate) fn draw_entity<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame, e: &Entity) {
+pub(crate) fn draw_entity<L: GameLogic + ?Sized>(
+    logic: &L,
+    eng: &Engine,
+    f: &mut Frame,
+    e: &Entity,
+) {
     if logic.should_draw_entity(eng, e) {
         let r = f.object_rect(e);
         let tile_ratio = logic.tile_aspect_ratio(e);
@@ -256,7 +258,13 @@ pub(crate) fn draw_image<L: GameLogic + ?Sized>(
 /// `BasicAbstractGame::tile_image`: `rect` filled with copies of `img` side by side
 /// (`tile_ratio > 0`) or stacked (`< 0`), each `|tile_ratio|` times as wide (tall) as the other
 /// side; `0` draws it once.
-pub(crate) fn tile_image(p: &mut Painter<'_>, img: &Image, rect: RectF, tile_ratio: f32, opaque: bool) {
+pub(crate) fn tile_image(
+    p: &mut Painter<'_>,
+    img: &Image,
+    rect: RectF,
+    tile_ratio: f32,
+    opaque: bool,
+) {
     if tile_ratio == 0.0 {
         p.draw_image(rect, img, opaque);
         return;

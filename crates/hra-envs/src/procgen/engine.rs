@@ -5,9 +5,9 @@
 //! `double` literal or a `double`-returning helper (`0.9 * vx`, `sign(..) * r`), the expression is
 //! evaluated in `f64` and rounded to `f32` at the same point the C++ assignment does.
 
+use super::DistributionMode;
 use super::draw::{self, Frame};
 use super::painter::RectF;
-use super::DistributionMode;
 use super::rng::RandGen;
 use super::seeding::LevelSeeder;
 
@@ -146,9 +146,7 @@ pub(crate) const WATER_SURFACE_BACKGROUNDS: &[&str] = &[
     "water_backgrounds/water4.png",
 ];
 /// `topdown_simple_backgrounds` (chaser).
-pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: &[&str] = &[
-    "topdown_backgrounds/floortiles.png",
-];
+pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: &[&str] = &["topdown_backgrounds/floortiles.png"];
 /// `space_backgrounds` (bossfight, caveflyer, starpilot).
 pub(crate) const SPACE_BACKGROUNDS: &[&str] = &[
     "space_backgrounds/deep_space_01.png",
@@ -992,7 +990,12 @@ impl Engine {
         }
     }
 
-    pub(crate) fn mask_theme<L: GameLogic + ?Sized>(&self, logic: &L, theme: i32, kind: i32) -> i32 {
+    pub(crate) fn mask_theme<L: GameLogic + ?Sized>(
+        &self,
+        logic: &L,
+        theme: i32,
+        kind: i32,
+    ) -> i32 {
         if self.restrict_themes && !logic.should_preserve_type_themes(kind) {
             0
         } else {

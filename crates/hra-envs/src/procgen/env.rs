@@ -2,6 +2,9 @@
 
 use std::sync::OnceLock;
 
+use std::sync::Arc;
+
+use super::assets::ProcgenAssets;
 use super::render::{self, ObsRenderer, RENDER_SIZE};
 use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, ProcgenOptions};
 use crate::{Env, EnvError, EnvSpec, ObsMode, RgbImage, SplitMix64, Step};
@@ -186,6 +189,8 @@ pub struct ProcgenEnv {
     spec: EnvSpec,
     game: ProcgenGame,
     renderer: ObsRenderer,
+    /// Procgen's own assets when the env draws procgen's pictures (`Art::Procgen`).
+    procgen_art: Option<Arc<ProcgenAssets>>,
     done: bool,
     seed: u64,
 }
@@ -198,6 +203,7 @@ impl ProcgenEnv {
             spec: spec_of(env_id(game, mode), &g),
             game: g,
             renderer: ObsRenderer::new(),
+            procgen_art: None,
             done: true,
             seed: 0,
         };
@@ -217,6 +223,17 @@ impl ProcgenEnv {
             return Err(symbolic_error(id));
         }
         Ok(Self::new(game, mode))
+    }
+
+    /// The env drawing procgen's own pictures from `assets` (`Art::Procgen`) instead of hra's.
+    pub fn with_procgen_art(mut self, assets: Arc<ProcgenAssets>) -> Self {
+        self.procgen_art = Some(assets);
+        self
+    }
+
+    /// The imported assets this env draws with (`None`: hra's own art).
+    pub fn procgen_assets(&self) -> Option<&Arc<ProcgenAssets>> {
+        self.procgen_art.as_ref()
     }
 
     /// The game state (grid, entities, level seed, step count).
@@ -247,7 +264,9 @@ impl Env for ProcgenEnv {
         self.game.reset_to_level(level_seed_of(seed));
         self.seed = seed;
         self.done = false;
-        self.renderer.refresh(&self.game);
+        if self.procgen_art.is_none() {
+            self.renderer.refresh(&self.game);
+        }
     }
 
     /// `Game::step` without the automatic reset (`Engine::advance`). Panics if the episode has ended or
@@ -267,7 +286,9 @@ impl Env for ProcgenEnv {
         let reward = eng.step_data.reward;
         eng.episode_done = eng.step_data.done;
         self.done = eng.step_data.done;
-        self.renderer.refresh(&self.game);
+        if self.procgen_art.is_none() {
+            self.renderer.refresh(&self.game);
+        }
         Step {
             reward: f64::from(reward),
             terminated,
@@ -276,7 +297,10 @@ impl Env for ProcgenEnv {
     }
 
     fn observe(&self, out: &mut [u8]) {
-        self.renderer.draw(&self.game, out);
+        match &self.procgen_art {
+            Some(assets) => render::render_procgen_into(&self.game, assets, render::OBS_SIZE, out),
+            None => self.renderer.draw(&self.game, out),
+        }
     }
 
     fn render_text(&self) -> Option<String> {
@@ -288,7 +312,10 @@ impl Env for ProcgenEnv {
         Some(RgbImage {
             width: RENDER_SIZE,
             height: RENDER_SIZE,
-            pixels: render::render(&self.game, RENDER_SIZE),
+            pixels: match &self.procgen_art {
+                Some(assets) => render::render_procgen(&self.game, assets, RENDER_SIZE),
+                None => render::render(&self.game, RENDER_SIZE),
+            },
         })
     }
 }

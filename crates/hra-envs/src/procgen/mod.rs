@@ -71,6 +71,7 @@
 //! ```
 
 mod art;
+pub mod assets;
 mod bigfish;
 mod bossfight;
 mod caveflyer;
@@ -90,9 +91,8 @@ mod maze;
 mod mazegen;
 mod miner;
 mod ninja;
-mod plunder;
-pub mod assets;
 pub mod painter;
+mod plunder;
 pub mod render;
 pub mod rng;
 mod roomgen;

@@ -241,7 +241,7 @@ impl<'a> Painter<'a> {
         } else if degrees == 180.0 {
             (0.0, -1.0)
         } else {
-            let b = 0.017_453_292_519_943_295_769 * degrees;
+            let b = 0.017_453_292_519_943_295 * degrees;
             (b.sin(), b.cos())
         };
         let t = self.state.transform;
@@ -287,12 +287,8 @@ impl<'a> Painter<'a> {
         }
         // combineAlpha256 then qPremultiply, as the solid filler's colour is set up
         let a = (u32::from(alpha) * self.int_opacity()) >> 8;
-        let colour = super::assets::premultiply(
-            u32::from(rgb[0]),
-            u32::from(rgb[1]),
-            u32::from(rgb[2]),
-            a,
-        );
+        let colour =
+            super::assets::premultiply(u32::from(rgb[0]), u32::from(rgb[1]), u32::from(rgb[2]), a);
         for y in ay..by {
             let row = &mut self.buf[y * self.width + ax..y * self.width + bx];
             if a >= 255 {
@@ -496,13 +492,73 @@ impl<'a> Painter<'a> {
         };
         let p = |a: V| (a.x, a.y);
         if v[1].y < v[3].y {
-            self.rasterize(img, p(v[0]), p(v[1]), p(v[0]), p(v[3]), v[0].y, v[1].y, &g, blend);
-            self.rasterize(img, p(v[1]), p(v[2]), p(v[0]), p(v[3]), v[1].y, v[3].y, &g, blend);
-            self.rasterize(img, p(v[1]), p(v[2]), p(v[3]), p(v[2]), v[3].y, v[2].y, &g, blend);
+            self.rasterize(
+                img,
+                p(v[0]),
+                p(v[1]),
+                p(v[0]),
+                p(v[3]),
+                v[0].y,
+                v[1].y,
+                &g,
+                blend,
+            );
+            self.rasterize(
+                img,
+                p(v[1]),
+                p(v[2]),
+                p(v[0]),
+                p(v[3]),
+                v[1].y,
+                v[3].y,
+                &g,
+                blend,
+            );
+            self.rasterize(
+                img,
+                p(v[1]),
+                p(v[2]),
+                p(v[3]),
+                p(v[2]),
+                v[3].y,
+                v[2].y,
+                &g,
+                blend,
+            );
         } else {
-            self.rasterize(img, p(v[0]), p(v[1]), p(v[0]), p(v[3]), v[0].y, v[3].y, &g, blend);
-            self.rasterize(img, p(v[0]), p(v[1]), p(v[3]), p(v[2]), v[3].y, v[1].y, &g, blend);
-            self.rasterize(img, p(v[1]), p(v[2]), p(v[3]), p(v[2]), v[1].y, v[2].y, &g, blend);
+            self.rasterize(
+                img,
+                p(v[0]),
+                p(v[1]),
+                p(v[0]),
+                p(v[3]),
+                v[0].y,
+                v[3].y,
+                &g,
+                blend,
+            );
+            self.rasterize(
+                img,
+                p(v[0]),
+                p(v[1]),
+                p(v[3]),
+                p(v[2]),
+                v[3].y,
+                v[1].y,
+                &g,
+                blend,
+            );
+            self.rasterize(
+                img,
+                p(v[1]),
+                p(v[2]),
+                p(v[3]),
+                p(v[2]),
+                v[1].y,
+                v[2].y,
+                &g,
+                blend,
+            );
         }
     }
 
@@ -700,7 +756,10 @@ mod tests {
         let mut buf = vec![0xff00_0000; 4];
         let mut p = Painter::new(&mut buf, 4, 1);
         p.draw_image(RectF::new(0.0, 0.0, 4.0, 1.0), &img, false);
-        assert_eq!(buf, vec![0xffff_0000, 0xffff_0000, 0xff00_00ff, 0xff00_00ff]);
+        assert_eq!(
+            buf,
+            vec![0xffff_0000, 0xffff_0000, 0xff00_00ff, 0xff00_00ff]
+        );
     }
 
     #[test]
@@ -728,6 +787,9 @@ mod tests {
         p.translate(1.0, 1.0);
         p.rotate(90.0);
         p.draw_image(RectF::new(-1.0, -1.0, 2.0, 2.0), &img, false);
-        assert_eq!(buf, vec![0xff00_00ff, 0xffff_0000, 0xff00_00ff, 0xffff_0000]);
+        assert_eq!(
+            buf,
+            vec![0xff00_00ff, 0xffff_0000, 0xff00_00ff, 0xffff_0000]
+        );
     }
 }

@@ -28,11 +28,11 @@
 //! step costs one 12 KiB copy plus the entities.
 
 use super::art::{self, Art, Rgb, Sprite, TEX};
+use super::assets::ProcgenAssets;
+use super::draw;
 use super::engine::{
     EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ, ceil_f32, floor_f32,
 };
-use super::assets::ProcgenAssets;
-use super::draw;
 use super::painter::{Painter, rgb32_to_rgb888};
 use super::{ProcgenGame, bigfish, bossfight, heist, maze};
 
@@ -146,12 +146,23 @@ impl View {
 
 /// Draws `game` as procgen 0.10.7 draws it (`Game::render_to_buf` without antialiasing, then
 /// `bgr32_to_rgb888`), `size × size` RGB bytes into `out`, on the real `assets` (see `draw.rs`).
-pub fn render_procgen_into(game: &ProcgenGame, assets: &ProcgenAssets, size: usize, out: &mut [u8]) {
+pub fn render_procgen_into(
+    game: &ProcgenGame,
+    assets: &ProcgenAssets,
+    size: usize,
+    out: &mut [u8],
+) {
     assert_eq!(out.len(), size * size * 3, "render buffer size");
     let mut buf = vec![0xff00_0000u32; size * size];
     {
         let mut p = Painter::new(&mut buf, size, size);
-        draw::game_draw(game.logic(), &game.engine, View::of(game, size), assets, &mut p);
+        draw::game_draw(
+            game.logic(),
+            &game.engine,
+            View::of(game, size),
+            assets,
+            &mut p,
+        );
     }
     rgb32_to_rgb888(&buf, out);
 }
