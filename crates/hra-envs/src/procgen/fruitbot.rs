@@ -2,7 +2,9 @@
 //! gaps in walls, collecting fruit and avoiding other food, to the presents at the top.
 
 use super::DistributionMode;
-use super::engine::{AGENT, Asset, Engine, GameLogic, PLAYER, TOPDOWN_BACKGROUNDS, WALL_OBJ};
+use super::engine::{
+    AGENT, Asset, Engine, Entity, GameLogic, PLAYER, TOPDOWN_BACKGROUNDS, WALL_OBJ,
+};
 
 /// Entity type of a wall segment (touching it ends the episode).
 pub const BARRIER: i32 = 1;
@@ -142,6 +144,22 @@ impl GameLogic for FruitBot {
                 ("misc_assets/present3.png", 26, 26),
             ],
             _ => &[],
+        }
+    }
+
+    /// `bg_tile_ratio = -1` of the `FruitBotGame` constructor: the background is stacked up the
+    /// corridor in squares.
+    fn bg_tile_ratio(&self) -> f32 {
+        -1.0
+    }
+
+    /// `FruitBotGame::get_tile_aspect_ratio`: walls are rows of square stones, doors rows of
+    /// fence pieces.
+    fn tile_aspect_ratio(&self, e: &Entity) -> f32 {
+        match e.kind {
+            BARRIER => 1.0,
+            LOCKED_DOOR => DOOR_ASPECT_RATIO,
+            _ => 0.0,
         }
     }
 

@@ -3,9 +3,11 @@
 
 use super::DistributionMode;
 use super::cpp_sort;
+use super::draw::{self, Frame};
 use super::engine::{
     AGENT, Asset, EXPLOSION, Engine, Entity, GameLogic, PLAYER, SPACE_BACKGROUNDS,
 };
+use super::painter::RectF;
 
 /// Entity type of the agent's bullets.
 pub const BULLET_PLAYER: i32 = 1;
@@ -38,6 +40,10 @@ const NUM_SHIP_THEMES: i32 = 7;
 const PI: f32 = std::f32::consts::PI;
 /// The agent's `maxspeed` (`init_hps`, easy and hard).
 const AGENT_MAX_SPEED: f32 = 0.75;
+/// The background strip is this many times as wide as tall (`BG_RATIO`).
+const BG_RATIO: f32 = 18.0;
+/// `char_dim` of `BasicAbstractGame` (world units per background scroll unit in `game_draw`).
+const CHAR_DIM: i32 = 5;
 
 /// The per-type parameters of `init_hps` (the C++ `hp_*` members), by object type.
 #[derive(Debug, Clone, Default)]
@@ -335,6 +341,34 @@ impl GameLogic for StarPilot {
             ],
             _ => &[],
         }
+    }
+
+    /// `StarPilotGame::game_draw`: black, then the space background tiled along a strip three
+    /// frames high (`BG_RATIO` squares), scrolling left with time at the slow objects' speed, then
+    /// the base `draw_foreground` (no `draw_background`).
+    fn game_draw(&self, eng: &Engine, f: &mut Frame) {
+        let (w, h) = (f.p.width() as i32, f.p.height() as i32);
+        // `rect.height() / main_height`: an int quotient
+        let scale = (h / eng.main_height) as f32;
+        f.p.fill_rect(
+            RectF::new(0.0, 0.0, f64::from(w), f64::from(h)),
+            [0, 0, 0],
+            255,
+        );
+        let bg_k = 3.0f32;
+        let t = eng.cur_time as f32;
+        let x_off = -t * scale * self.params.slow_v * 2.0 / CHAR_DIM as f32;
+        let hf = h as f32;
+        let r_bg = RectF::from_f32(
+            x_off,
+            -hf * (bg_k - 1.0) / 2.0,
+            hf * bg_k * BG_RATIO,
+            hf * bg_k,
+        );
+        let path = self.backgrounds()[eng.background_index as usize];
+        let assets = f.assets;
+        draw::tile_image(f.p, assets.background(path), r_bg, 1.0, true);
+        self.draw_foreground(eng, f);
     }
 
     fn handle_agent_collision(&mut self, eng: &mut Engine, idx: usize) {
