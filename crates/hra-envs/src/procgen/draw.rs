@@ -124,7 +124,10 @@ pub(crate) fn adjust_rect(rect: RectF, adj: RectF) -> RectF {
 pub(crate) fn basic_draw_foreground<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
     draw_entities(logic, eng, f, -1);
     let (lx, hx, ly, hy) = if f.view.center_agent {
-        let margin = eng.visibility / 2.0 + 1.0;
+        // the C++ member `visibility` as `prepare_for_drawing` left it: some games' `choose_center`
+        // sets it (fruitbot, climber), so it is `choose_center`'s, not the engine's field
+        let (_, _, visibility) = logic.choose_center(eng);
+        let margin = visibility / 2.0 + 1.0;
         (
             (f.view.center_x - margin) as i32,
             (f.view.center_x + margin) as i32,
@@ -261,13 +264,12 @@ pub(crate) fn tile_image(p: &mut Painter<'_>, img: &Image, rect: RectF, tile_rat
         p.draw_image(rect, img, opaque);
         return;
     }
-    // the C++ computes in float from qreal rect sides
-    let (rw, rh) = (rect.w as f32, rect.h as f32);
+    // the C++ counts tiles in double (qreal sides × float ratio), keeps the tile sides in float
     if tile_ratio < 0.0 {
         let ratio = -tile_ratio;
-        let num = ((rh / (rw * ratio)) as i32).max(1);
-        let tile_h = rh / num as f32;
-        let tile_w = rw;
+        let num = ((rect.h / (rect.w * f64::from(ratio))) as i32).max(1);
+        let tile_h = (rect.h / f64::from(num)) as f32;
+        let tile_w = rect.w as f32;
         for i in 0..num {
             let r = RectF::new(
                 rect.x,
@@ -278,9 +280,9 @@ pub(crate) fn tile_image(p: &mut Painter<'_>, img: &Image, rect: RectF, tile_rat
             p.draw_image(r, img, opaque);
         }
     } else {
-        let num = ((rw / (rh * tile_ratio)) as i32).max(1);
-        let tile_w = rw / num as f32;
-        let tile_h = rh;
+        let num = ((rect.w / (rect.h * f64::from(tile_ratio))) as i32).max(1);
+        let tile_w = (rect.w / f64::from(num)) as f32;
+        let tile_h = rect.h as f32;
         for i in 0..num {
             let r = RectF::new(
                 rect.x + f64::from(tile_w * i as f32),
