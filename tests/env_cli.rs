@@ -346,3 +346,153 @@ fn show_and_bench_procgen() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no symbolic observation"));
 }
+
+fn procgen_data() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("crates/hra-envs/tests/data/procgen")
+}
+
+fn hra_with_cache(cache: &std::path::Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hra"))
+        .args(args)
+        .env("HRA_CACHE_DIR", cache)
+        .output()
+        .expect("hra runs")
+}
+
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG", "{} is a PNG", path.display());
+    let be = |i: usize| u32::from_be_bytes(bytes[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+/// `hra env frames TRACE --at … --out STRIP.png --art hra`: a strip of 64×64 frames side by side;
+/// bad `--at` lists are one-line errors with exit 2.
+#[test]
+fn frames_writes_a_strip_of_observations() {
+    let trace = procgen_data().join("coinrun-easy-L0x1.json.gz");
+    let out = std::env::temp_dir().join(format!("hra-env-cli-{}-strip.png", std::process::id()));
+    let t = trace.to_str().unwrap();
+    let o = hra(&[
+        "env",
+        "frames",
+        t,
+        "--at",
+        "0,1,2,5",
+        "--out",
+        out.to_str().unwrap(),
+        "--art",
+        "hra",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(png_size(&out), (4 * 64, 64));
+    let o = hra(&[
+        "env",
+        "frames",
+        t,
+        "--at",
+        "2,1",
+        "--out",
+        out.to_str().unwrap(),
+        "--art",
+        "hra",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--at"));
+    let o = hra(&[
+        "env",
+        "frames",
+        t,
+        "--at",
+        "0,99999",
+        "--out",
+        out.to_str().unwrap(),
+        "--art",
+        "hra",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("steps"));
+    let _ = std::fs::remove_file(&out);
+}
+
+/// Without imported assets the drawing commands stop with one line naming the import command;
+/// a file that is not the pinned wheel is refused with exit 2 and leaves no cache behind.
+#[test]
+fn procgen_art_needs_the_import_and_the_pinned_wheel() {
+    let cache = std::env::temp_dir().join(format!("hra-env-cli-{}-cache", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cache);
+    std::fs::create_dir_all(&cache).unwrap();
+    let png = cache.join("x.png");
+    let trace = procgen_data().join("maze-easy-L0x1.json.gz");
+    for args in [
+        vec![
+            "env",
+            "show",
+            "procgen-coinrun-v0",
+            "--png",
+            png.to_str().unwrap(),
+        ],
+        vec![
+            "env",
+            "frames",
+            trace.to_str().unwrap(),
+            "--at",
+            "0",
+            "--out",
+            png.to_str().unwrap(),
+        ],
+        vec!["env", "bench", "procgen-maze-v0", "--steps", "10"],
+    ] {
+        let o = hra_with_cache(&cache, &args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("hra env assets procgen"), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    }
+    // hra's own art needs nothing
+    let o = hra_with_cache(
+        &cache,
+        &[
+            "env",
+            "show",
+            "procgen-coinrun-v0",
+            "--png",
+            png.to_str().unwrap(),
+            "--art",
+            "hra",
+            "--scale",
+            "2",
+        ],
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(png_size(&png), (128, 128));
+    // a wrong wheel
+    let fake =
+        cache.join("procgen-0.10.7-cp310-cp310-manylinux_2_17_x86_64.manylinux2014_x86_64.whl");
+    std::fs::write(&fake, b"not a wheel").unwrap();
+    let o = hra_with_cache(
+        &cache,
+        &[
+            "env",
+            "assets",
+            "procgen",
+            "--wheel",
+            fake.to_str().unwrap(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("SHA-256") && err.contains("--wheel"), "{err}");
+    assert!(!cache.join("procgen-0.10.7").exists());
+    let _ = std::fs::remove_dir_all(&cache);
+}

@@ -617,3 +617,95 @@ fn trainer_default_is_the_minigrid_multiroom_config() {
     };
     assert_eq!(from_file, hra_ppo::TrainerConfig::default());
 }
+
+/// Whether procgen's assets are imported (`hra env assets procgen`); CI imports them first, so
+/// there their absence fails the test instead of skipping it.
+fn procgen_assets_or_skip(test: &str) -> bool {
+    match hra_envs::procgen::assets::ProcgenAssets::shared() {
+        Ok(_) => true,
+        Err(e) => {
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "{test}: CI must import procgen's assets first (`just procgen-assets`): {e}"
+            );
+            eprintln!("{test} skipped: {e}");
+            false
+        }
+    }
+}
+
+/// A tiny Procgen config trains on procgen's real pictures, and the run records the art and the
+/// assets' manifest in config.json and summary.json.
+#[test]
+fn a_tiny_procgen_config_trains_with_real_art_and_records_it() {
+    if !procgen_assets_or_skip("a_tiny_procgen_config_trains_with_real_art") {
+        return;
+    }
+    let hash = hra_envs::procgen::assets::ProcgenAssets::shared()
+        .unwrap()
+        .manifest_hash()
+        .to_string();
+    let config = root().join("configs/tiny/procgen-maze.json");
+    let out = scratch("tiny-procgen-art");
+    let o = train(
+        &config,
+        &out,
+        &[
+            "env.id=procgen-coinrun-v0",
+            "env.art=procgen",
+            "eval.interval=0",
+            "net.channels=[4,4,4]",
+            "net.hidden=16",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let record = read_json(&out.join("config.json"));
+    assert_eq!(record["run"]["env"]["art"], "procgen");
+    assert_eq!(record["resolved"]["procgen_assets"], hash.as_str());
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["art"], "procgen");
+    assert_eq!(summary["procgen_assets"], hash.as_str());
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// `env.art = "procgen"` on a MiniGrid env, or an unknown art: one line naming env.art, exit 2.
+#[test]
+fn env_art_is_checked_against_the_env() {
+    let config = root().join("configs/tiny/multiroom-ppo.json");
+    let out = scratch("art-minigrid");
+    let o = train(&config, &out, &["env.art=procgen"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("env.art") && err.contains("procgen-*"),
+        "{err}"
+    );
+    let o = train(&config, &out, &["env.art=fancy"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("art") && err.contains("procgen"), "{err}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// With `env.art = "procgen"` and no imported assets, `hra train` stops before any work with one
+/// line naming `hra env assets procgen`, and leaves no run directory behind.
+#[test]
+fn procgen_art_without_assets_stops_before_work() {
+    let empty = scratch("empty-cache");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = scratch("art-no-assets");
+    let o = train_command(
+        &root().join("configs/tiny/procgen-maze.json"),
+        &out,
+        &["env.art=procgen"],
+    )
+    .env("HRA_CACHE_DIR", &empty)
+    .output()
+    .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("hra env assets procgen"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.join("config.json").exists());
+    let _ = std::fs::remove_dir_all(&empty);
+}
