@@ -261,13 +261,14 @@ pub(crate) fn tile_image(p: &mut Painter<'_>, img: &Image, rect: RectF, tile_rat
         p.draw_image(rect, img, opaque);
         return;
     }
-    // the C++ computes in float from qreal rect sides
-    let (rw, rh) = (rect.w as f32, rect.h as f32);
+    // the C++ counts the tiles in qreal (`rect.height() / (rect.width() * tile_ratio)`, the
+    // float ratio promoted) and stores the tile sides in float
+    let (rw, rh) = (rect.w, rect.h);
     if tile_ratio < 0.0 {
-        let ratio = -tile_ratio;
+        let ratio = f64::from(-tile_ratio);
         let num = ((rh / (rw * ratio)) as i32).max(1);
-        let tile_h = rh / num as f32;
-        let tile_w = rw;
+        let tile_h = (rh / f64::from(num)) as f32;
+        let tile_w = rw as f32;
         for i in 0..num {
             let r = RectF::new(
                 rect.x,
@@ -278,9 +279,9 @@ pub(crate) fn tile_image(p: &mut Painter<'_>, img: &Image, rect: RectF, tile_rat
             p.draw_image(r, img, opaque);
         }
     } else {
-        let num = ((rw / (rh * tile_ratio)) as i32).max(1);
-        let tile_w = rw / num as f32;
-        let tile_h = rh;
+        let num = ((rw / (rh * f64::from(tile_ratio))) as i32).max(1);
+        let tile_w = (rw / f64::from(num)) as f32;
+        let tile_h = rh as f32;
         for i in 0..num {
             let r = RectF::new(
                 rect.x + f64::from(tile_w * i as f32),
