@@ -2,10 +2,12 @@
 //! orb eat the enemies for a while instead of being caught by them.
 
 use super::DistributionMode;
+use super::draw::Frame;
 use super::engine::{
     AGENT, Asset, Engine, GameLogic, PLAYER, SPACE, TOPDOWN_SIMPLE_BACKGROUNDS, WALL_OBJ,
 };
 use super::mazegen::{MAZE_OFFSET, MazeGen};
+use super::painter::RectF;
 
 /// Entity type of a large orb (makes the enemies edible for a while).
 pub const LARGE_ORB: i32 = 2;
@@ -26,6 +28,8 @@ pub const MARKER: i32 = 1001;
 /// Grid id of a small orb (drawn as a green square).
 pub const ORB: i32 = 1002;
 const ORB_REWARD: f32 = 0.04;
+/// Side of a small orb's square, in cells.
+const ORB_DIM: f32 = 0.3;
 const COMPLETION_BONUS: f32 = 10.0;
 const INVALID_IDX: i32 = -2;
 const EAT_TIMEOUT: i32 = 75;
@@ -182,6 +186,42 @@ impl GameLogic for Chaser {
 
     fn is_blocked(&mut self, eng: &Engine, _src: usize, target: i32, _is_horizontal: bool) -> bool {
         target == MAZE_WALL || target == WALL_OBJ || target == eng.out_of_bounds_object
+    }
+
+    /// `ChaserGame::image_for_type`: an enemy is drawn weak while it can be eaten, otherwise
+    /// animated through its three sprites (1, 2, 3, 2, … every 2 steps).
+    fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
+        if kind == ENEMY {
+            if self.can_eat_enemies(eng) {
+                ENEMY_WEAK
+            } else {
+                let mut rem = (eng.cur_time / 2) % 4;
+                if rem == 3 {
+                    rem = 1;
+                }
+                ENEMY + rem
+            }
+        } else {
+            kind.abs()
+        }
+    }
+
+    /// `ChaserGame::draw_grid_obj`: a small orb is a green square `ORB_DIM` of its cell,
+    /// centred (the base class would fill other types with a monochrome colour; the grid holds
+    /// no others when drawn).
+    fn draw_grid_obj(&self, _eng: &Engine, f: &mut Frame, rect: RectF, kind: i32, _theme: i32) {
+        if kind == ORB {
+            // `(1 - ORB_DIM)` and `ORB_DIM` are floats, the rect's sides qreal
+            let margin = f64::from(1.0 - ORB_DIM);
+            let dim = f64::from(ORB_DIM);
+            let r = RectF::new(
+                rect.x + rect.w * margin / 2.0,
+                rect.y + rect.h * margin / 2.0,
+                rect.w * dim,
+                rect.h * dim,
+            );
+            f.p.fill_rect(r, [0, 255, 0], 255);
+        }
     }
 
     fn handle_agent_collision(&mut self, eng: &mut Engine, idx: usize) {

@@ -236,6 +236,32 @@ impl GameLogic for Climber {
         }
     }
 
+    /// `Climber::theme_for_grid_obj`: walls in the level's wall theme.
+    fn theme_for_grid_obj(&self, _eng: &Engine, kind: i32) -> i32 {
+        if is_wall(kind) { self.wall_theme } else { 0 }
+    }
+
+    /// `Climber::image_for_type`: the agent jumping (no support), standing (still on support)
+    /// or walking (two sprites alternating every 5 steps); enemy barriers invisible.
+    fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
+        if kind == PLAYER {
+            let a = &eng.entities[AGENT];
+            if !self.has_support {
+                PLAYER_JUMP
+            } else if f64::from(a.vx.abs()) < 0.01 && eng.action_vx == 0.0 && self.has_support {
+                PLAYER
+            } else if eng.cur_time / 5 % 2 == 0 || !self.has_support {
+                PLAYER_RIGHT1
+            } else {
+                PLAYER_RIGHT2
+            }
+        } else if kind == ENEMY_BARRIER {
+            -1
+        } else {
+            kind.abs()
+        }
+    }
+
     fn will_reflect(&self, src: i32, target: i32) -> bool {
         src == ENEMY && (is_wall(target) || target == ENEMY_BARRIER)
     }

@@ -2,7 +2,9 @@
 //! water on floating logs, to the finish line.
 
 use super::DistributionMode;
+use super::draw;
 use super::engine::{AGENT, Asset, Engine, Entity, GameLogic, PLAYER, TOPDOWN_BACKGROUNDS};
+use super::painter::RectF;
 
 /// Entity type of a log.
 pub const LOG: i32 = 1;
@@ -154,6 +156,21 @@ impl GameLogic for Leaper {
             ],
             FINISH_LINE => &[("misc_assets/finish2.png", 16, 16)],
             _ => &[],
+        }
+    }
+
+    /// `LeaperGame::get_tile_aspect_ratio`: the finish line is tiled with square flags.
+    fn tile_aspect_ratio(&self, e: &Entity) -> f32 {
+        if e.kind == FINISH_LINE { 1.0 } else { 0.0 }
+    }
+
+    /// `LeaperGame::get_adjusted_image_rect`: the frog's sprite is taller than its box.
+    fn adjusted_image_rect(&self, _eng: &Engine, kind: i32, rect: RectF) -> RectF {
+        if kind == PLAYER {
+            // the C++ literals are doubles
+            draw::adjust_rect(rect, RectF::new(0.0, -0.275, 1.0, 1.55))
+        } else {
+            rect
         }
     }
 
