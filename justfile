@@ -12,6 +12,12 @@ eval RUN *ARGS:
 plot *ARGS:
     cargo run --release --bin hra -- plot {{ARGS}}
 
+# Import procgen's own pictures into the user's cache (the pinned procgen 0.10.7 wheel, fetched with
+# pip; `--wheel FILE` to pass a downloaded one). The procgen-* configs draw with them
+# (env.art = "procgen"); HRA_CACHE_DIR overrides the cache (default ~/.cache/hra).
+procgen-assets *ARGS:
+    cargo run --release --bin hra -- env assets procgen {{ARGS}}
+
 # Train on the wgpu backend (GPU, or lavapipe without one); builds Burn's wgpu stack (slow).
 train-wgpu NAME *ARGS:
     cargo run --release --features wgpu --bin hra -- train configs/{{NAME}}.json --set backend=wgpu {{ARGS}}

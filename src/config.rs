@@ -581,6 +581,31 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// Every run recorded before `env.art` existed reads back as hra's art, so it resumes and
+    /// extends exactly; the field names its values when misspelt.
+    #[test]
+    fn a_record_without_env_art_means_hra_art() {
+        let old: EnvConfig = serde_json::from_value(json!({
+            "id": "procgen-coinrun-v0", "obs": "rgb", "level_start": 0, "num_levels": 200
+        }))
+        .unwrap();
+        assert_eq!(old.art, Art::Hra);
+        let new: EnvConfig = serde_json::from_value(json!({
+            "id": "procgen-coinrun-v0", "obs": "rgb", "level_start": 0, "num_levels": 200,
+            "art": "procgen"
+        }))
+        .unwrap();
+        assert_eq!(new.art, Art::Procgen);
+        assert_eq!(serde_json::to_value(&new).unwrap()["art"], "procgen");
+        let bad = serde_json::from_value::<EnvConfig>(json!({
+            "id": "procgen-coinrun-v0", "obs": "rgb", "level_start": 0, "num_levels": 0,
+            "art": "fancy"
+        }))
+        .unwrap_err()
+        .to_string();
+        assert!(bad.contains("hra") && bad.contains("procgen"), "{bad}");
+    }
+
     #[test]
     fn set_replaces_existing_fields_and_parses_json() {
         let mut v = json!({"a": {"b": 1, "c": "x"}, "d": [1]});

@@ -7,8 +7,9 @@ resets included:
 
 - the real package: `procgen.ProcgenGym3Env(num=64, env_name=GAME, distribution_mode="easy")`,
   `env.act(actions)` + `env.observe()` per step, CPU time of its own process (all threads);
-- hra: `hra env bench procgen-GAME-v0 --envs 64 --threads 1`, the `VecEnv x64 threads=1` row's
-  steps/CPU-s (hra's own art; the same row `hra env bench` always prints).
+- hra: `hra env bench procgen-GAME-v0 --envs 64 --threads 1 --art ART`, the `VecEnv x64
+  threads=1` row's steps/CPU-s (`--art procgen`, the default: procgen's real pictures, which need
+  `hra env assets procgen`; target >= 3x. `--art hra`: hra's own art; target >= 5x).
 
 The ratio is median(hra) / median(real package) per game. Nothing is divided by a figure
 recorded elsewhere: both sides run here, now.
@@ -67,9 +68,10 @@ def real_rate(python, game, envs, steps):
     return float(out.stdout.strip().splitlines()[-1])
 
 
-def hra_rate(hra, game, envs, steps):
+def hra_rate(hra, game, envs, steps, art):
     out = subprocess.run([hra, "env", "bench", f"procgen-{game}-v0", "--envs", str(envs),
-                          "--threads", "1", "--steps", str(steps), "--resets", "50"],
+                          "--threads", "1", "--steps", str(steps), "--resets", "50",
+                          "--art", art],
                          check=True, capture_output=True, text=True)
     for line in out.stdout.splitlines():
         if line.startswith(f"VecEnv x{envs} threads=1"):
@@ -88,6 +90,8 @@ def main():
                     help="steps per real-package run")
     ap.add_argument("--hra-steps", type=int, default=640_000, help="steps per hra run")
     ap.add_argument("--rounds", type=int, default=3, help="alternating runs per side and game")
+    ap.add_argument("--art", default="procgen", choices=["procgen", "hra"],
+                    help="what hra draws: procgen's real pictures or hra's own art")
     ap.add_argument("--out", help="also write the markdown table to this file")
     args = ap.parse_args()
     games = GAMES if args.games == "all" else args.games.split(",")
@@ -99,7 +103,7 @@ def main():
 
     lines = [
         f"Side by side on {cpu_model()}, {time.strftime('%Y-%m-%d')}: {args.envs} envs, RGB, easy, "
-        f"random actions, {args.rounds} alternating runs per side (median); "
+        f"random actions, hra art `{args.art}`, {args.rounds} alternating runs per side (median); "
         f"`python3 tools/procgen_speed.py`.",
         "",
         "| game | procgen 0.10.7 steps/CPU-s | hra steps/CPU-s | ratio |",
@@ -110,7 +114,7 @@ def main():
         real, ours = [], []
         for _ in range(args.rounds):
             real.append(real_rate(args.python, g, args.envs, args.real_steps))
-            ours.append(hra_rate(args.hra, g, args.envs, args.hra_steps))
+            ours.append(hra_rate(args.hra, g, args.envs, args.hra_steps, args.art))
         r, o = statistics.median(real), statistics.median(ours)
         row = f"| {g} | {r:,.0f} | {o:,.0f} | {o / r:.1f}x |"
         lines.append(row)
