@@ -336,13 +336,23 @@ fn show_and_bench_procgen() {
         "1",
         "--resets",
         "10",
+        "--art",
+        "hra",
     ]);
     let text = stdout(&out);
     assert_eq!(out.status.code(), Some(0), "{text}");
     assert!(text.contains("obs=rgb [64, 64, 3]"), "{text}");
     assert!(!text.contains(" vs "), "{text}");
     assert!(text.contains("tools/procgen_speed.py"), "{text}");
-    let out = hra(&["env", "bench", "procgen-heist-v0", "--obs", "symbolic"]);
+    let out = hra(&[
+        "env",
+        "bench",
+        "procgen-heist-v0",
+        "--obs",
+        "symbolic",
+        "--art",
+        "hra",
+    ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("has no symbolic observation"));
 }

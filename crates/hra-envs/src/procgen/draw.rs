@@ -15,6 +15,8 @@
 //!    `adjusted_image_rect`, at the entity's `alpha`, rotated about its centre by `rotation`, or
 //!    tiled by `tile_aspect_ratio`.
 
+use std::sync::{Arc, OnceLock};
+
 use super::assets::{Image, ProcgenAssets};
 use super::engine::{Engine, Entity, GameLogic, INVALID_OBJ, SPACE};
 use super::painter::{Painter, RectF};
@@ -25,6 +27,34 @@ pub(crate) const USE_ASSET_THRESHOLD: i32 = 100;
 /// Image index stride between themes (`MAX_ASSETS`).
 const MAX_ASSETS: i32 = 100;
 
+/// How many themes an image type can have (`MAX_IMAGE_THEMES`).
+const MAX_IMAGE_THEMES: usize = 10;
+
+/// The sprites one game has drawn, by image index and reflection (`basic_assets` and
+/// `basic_reflections` of the C++): a draw looks its picture up by index instead of by path.
+#[derive(Debug)]
+pub struct SpriteCache {
+    slots: Box<[OnceLock<Arc<Image>>]>,
+}
+
+impl Default for SpriteCache {
+    fn default() -> Self {
+        Self {
+            slots: (0..MAX_ASSETS as usize * MAX_IMAGE_THEMES * 2)
+                .map(|_| OnceLock::new())
+                .collect(),
+        }
+    }
+}
+
+impl SpriteCache {
+    /// The slot of image `img_type` in `theme`, plain or mirrored (`None` past the C++'s limits).
+    fn slot(&self, img_type: i32, theme: i32, reflected: bool) -> Option<&OnceLock<Arc<Image>>> {
+        let idx = usize::try_from(img_type + theme * MAX_ASSETS).ok()?;
+        self.slots.get(idx * 2 + usize::from(reflected))
+    }
+}
+
 /// One picture being drawn: the painter, the frame's view (`prepare_for_drawing`) and the assets.
 pub(crate) struct Frame<'a, 'p> {
     /// Where to draw.
@@ -33,6 +63,8 @@ pub(crate) struct Frame<'a, 'p> {
     pub view: View,
     /// The imported pictures.
     pub assets: &'a ProcgenAssets,
+    /// The game's sprites by image index.
+    pub sprites: &'a SpriteCache,
 }
 
 impl<'a> Frame<'a, '_> {
@@ -71,9 +103,15 @@ pub(crate) fn game_draw<L: GameLogic + ?Sized>(
     eng: &Engine,
     view: View,
     assets: &ProcgenAssets,
+    sprites: &SpriteCache,
     p: &mut Painter<'_>,
 ) {
-    let mut f = Frame { p, view, assets };
+    let mut f = Frame {
+        p,
+        view,
+        assets,
+        sprites,
+    };
     logic.game_draw(eng, &mut f);
 }
 
@@ -228,13 +266,37 @@ pub(crate) fn draw_image<L: GameLogic + ?Sized>(
         return;
     }
     let rect = logic.adjusted_image_rect(eng, img_type, base_rect);
-    let Some(path) = asset_path(logic, eng, img_type, theme) else {
+    let lookup = || {
+        let path = asset_path(logic, eng, img_type, theme);
         // a type without a PNG would be drawn with a generated asset (`AssetGen`); no game
         // that hra ports draws one
-        debug_assert!(false, "type {img_type} has no PNG");
-        return;
+        debug_assert!(path.is_some(), "type {img_type} has no PNG");
+        path.map(|p| {
+            if is_reflected {
+                Arc::clone(f.assets.mirrored(p))
+            } else {
+                Arc::clone(f.assets.image(p))
+            }
+        })
     };
-    let img = f.sprite(path, is_reflected);
+    let sprites: &SpriteCache = f.sprites;
+    let cached;
+    let img: &Image = match sprites.slot(img_type, theme, is_reflected) {
+        Some(slot) => match slot.get() {
+            Some(img) => img,
+            None => match lookup() {
+                Some(img) => slot.get_or_init(|| img),
+                None => return,
+            },
+        },
+        None => match lookup() {
+            Some(img) => {
+                cached = img;
+                &cached
+            }
+            None => return,
+        },
+    };
     if alpha != 1.0 {
         f.p.save();
         f.p.set_opacity(f64::from(alpha));

@@ -5,7 +5,7 @@ use std::sync::OnceLock;
 use std::sync::Arc;
 
 use super::assets::ProcgenAssets;
-use super::render::{self, ObsRenderer, RENDER_SIZE};
+use super::render::{self, ObsRenderer, ProcgenRenderer, RENDER_SIZE};
 use super::{DistributionMode, GameId, NUM_ACTIONS, ProcgenError, ProcgenGame, ProcgenOptions};
 use crate::{Env, EnvError, EnvSpec, ObsMode, RgbImage, SplitMix64, Step};
 
@@ -189,8 +189,8 @@ pub struct ProcgenEnv {
     spec: EnvSpec,
     game: ProcgenGame,
     renderer: ObsRenderer,
-    /// Procgen's own assets when the env draws procgen's pictures (`Art::Procgen`).
-    procgen_art: Option<Arc<ProcgenAssets>>,
+    /// Procgen's own pictures when the env draws them (`Art::Procgen`).
+    procgen_art: Option<Arc<ProcgenRenderer>>,
     done: bool,
     seed: u64,
 }
@@ -227,13 +227,13 @@ impl ProcgenEnv {
 
     /// The env drawing procgen's own pictures from `assets` (`Art::Procgen`) instead of hra's.
     pub fn with_procgen_art(mut self, assets: Arc<ProcgenAssets>) -> Self {
-        self.procgen_art = Some(assets);
+        self.procgen_art = Some(Arc::new(ProcgenRenderer::new(assets)));
         self
     }
 
     /// The imported assets this env draws with (`None`: hra's own art).
     pub fn procgen_assets(&self) -> Option<&Arc<ProcgenAssets>> {
-        self.procgen_art.as_ref()
+        self.procgen_art.as_deref().map(ProcgenRenderer::assets)
     }
 
     /// The game state (grid, entities, level seed, step count).
@@ -298,7 +298,7 @@ impl Env for ProcgenEnv {
 
     fn observe(&self, out: &mut [u8]) {
         match &self.procgen_art {
-            Some(assets) => render::render_procgen_into(&self.game, assets, render::OBS_SIZE, out),
+            Some(art) => art.draw_into(&self.game, render::OBS_SIZE, out),
             None => self.renderer.draw(&self.game, out),
         }
     }
@@ -313,7 +313,7 @@ impl Env for ProcgenEnv {
             width: RENDER_SIZE,
             height: RENDER_SIZE,
             pixels: match &self.procgen_art {
-                Some(assets) => render::render_procgen(&self.game, assets, RENDER_SIZE),
+                Some(art) => art.draw(&self.game, RENDER_SIZE),
                 None => render::render(&self.game, RENDER_SIZE),
             },
         })

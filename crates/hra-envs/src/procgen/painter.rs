@@ -402,19 +402,20 @@ impl<'a> Painter<'a> {
         if w <= 0 || h <= 0 {
             return;
         }
-        let stride = self.width;
-        let mut row0 = ty1 as usize * stride + tx1 as usize;
-        for _ in 0..h {
-            let sy_i = (srcy >> 16) as usize;
-            let src = &img.pixels[sy_i * img.width..(sy_i + 1) * img.width];
-            let dst = &mut self.buf[row0..row0 + w as usize];
-            let mut srcx = basex;
-            for d in dst {
-                blend.write(d, src[(srcx >> 16) as usize]);
-                srcx = srcx.wrapping_add(ix as u32);
-            }
-            row0 += stride;
-            srcy = srcy.wrapping_add(iy as u32);
+        let rows = ScaledRows {
+            first: ty1 as usize * self.width + tx1 as usize,
+            w: w as usize,
+            h: h as usize,
+            basex,
+            srcy,
+            ix: ix as u32,
+            iy: iy as u32,
+        };
+        // one loop per blend, so the per-pixel work has no branch on the blend
+        match blend {
+            Blend::Copy => rows.run(self, img, |d, s| *d = s | 0xff00_0000),
+            Blend::SourceOver => rows.run(self, img, |d, s| Blend::SourceOver.write(d, s)),
+            b => rows.run(self, img, |d, s| b.write(d, s)),
         }
     }
 
@@ -690,6 +691,38 @@ impl<'a> Painter<'a> {
                     self.buf[y * self.width + x] = colour;
                 }
             }
+        }
+    }
+}
+
+/// The target rows of `qt_scale_image_32bit` and their 16.16 source stepping.
+struct ScaledRows {
+    first: usize,
+    w: usize,
+    h: usize,
+    basex: u32,
+    srcy: u32,
+    ix: u32,
+    iy: u32,
+}
+
+impl ScaledRows {
+    #[inline]
+    fn run(&self, p: &mut Painter<'_>, img: &Image, write: impl Fn(&mut u32, u32)) {
+        let stride = p.width;
+        let mut row0 = self.first;
+        let mut srcy = self.srcy;
+        for _ in 0..self.h {
+            let sy = (srcy >> 16) as usize;
+            let src = &img.pixels[sy * img.width..(sy + 1) * img.width];
+            let dst = &mut p.buf[row0..row0 + self.w];
+            let mut srcx = self.basex;
+            for d in dst {
+                write(d, src[(srcx >> 16) as usize]);
+                srcx = srcx.wrapping_add(self.ix);
+            }
+            row0 += stride;
+            srcy = srcy.wrapping_add(self.iy);
         }
     }
 }

@@ -28,8 +28,10 @@
 //! step costs one 12 KiB copy plus the entities.
 
 use super::art::{self, Art, Rgb, Sprite, TEX};
+use std::sync::Arc;
+
 use super::assets::ProcgenAssets;
-use super::draw;
+use super::draw::{self, SpriteCache};
 use super::engine::{
     EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ, ceil_f32, floor_f32,
 };
@@ -144,34 +146,62 @@ impl View {
     }
 }
 
-/// Draws `game` as procgen 0.10.7 draws it (`Game::render_to_buf` without antialiasing, then
-/// `bgr32_to_rgb888`), `size × size` RGB bytes into `out`, on the real `assets` (see `draw.rs`).
-pub fn render_procgen_into(
-    game: &ProcgenGame,
-    assets: &ProcgenAssets,
-    size: usize,
-    out: &mut [u8],
-) {
-    assert_eq!(out.len(), size * size * 3, "render buffer size");
-    let mut buf = vec![0xff00_0000u32; size * size];
-    {
-        let mut p = Painter::new(&mut buf, size, size);
-        draw::game_draw(
-            game.logic(),
-            &game.engine,
-            View::of(game, size),
-            assets,
-            &mut p,
-        );
-    }
-    rgb32_to_rgb888(&buf, out);
+/// Draws Procgen games as procgen 0.10.7 draws them (`Game::render_to_buf` without
+/// antialiasing, then `bgr32_to_rgb888`) on the real assets (see `draw.rs`), keeping the sprites
+/// it has looked up (one renderer per env).
+#[derive(Debug)]
+pub struct ProcgenRenderer {
+    assets: Arc<ProcgenAssets>,
+    sprites: SpriteCache,
 }
 
-/// [`render_procgen_into`] into a new buffer.
-pub fn render_procgen(game: &ProcgenGame, assets: &ProcgenAssets, size: usize) -> Vec<u8> {
-    let mut out = vec![0; size * size * 3];
-    render_procgen_into(game, assets, size, &mut out);
-    out
+impl ProcgenRenderer {
+    /// A renderer drawing with `assets`.
+    pub fn new(assets: Arc<ProcgenAssets>) -> Self {
+        Self {
+            assets,
+            sprites: SpriteCache::default(),
+        }
+    }
+
+    /// The assets it draws with.
+    pub fn assets(&self) -> &Arc<ProcgenAssets> {
+        &self.assets
+    }
+
+    /// `game` drawn `size × size` as RGB bytes into `out`.
+    pub fn draw_into(&self, game: &ProcgenGame, size: usize, out: &mut [u8]) {
+        assert_eq!(out.len(), size * size * 3, "render buffer size");
+        thread_local! {
+            static CANVAS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        CANVAS.with_borrow_mut(|buf| {
+            buf.clear();
+            buf.resize(size * size, 0xff00_0000);
+            let mut p = Painter::new(buf, size, size);
+            draw::game_draw(
+                game.logic(),
+                &game.engine,
+                View::of(game, size),
+                &self.assets,
+                &self.sprites,
+                &mut p,
+            );
+            rgb32_to_rgb888(buf, out);
+        });
+    }
+
+    /// [`ProcgenRenderer::draw_into`] into a new buffer.
+    pub fn draw(&self, game: &ProcgenGame, size: usize) -> Vec<u8> {
+        let mut out = vec![0; size * size * 3];
+        self.draw_into(game, size, &mut out);
+        out
+    }
+}
+
+/// `game` drawn as procgen draws it, `size × size` RGB bytes (a one-off [`ProcgenRenderer`]).
+pub fn render_procgen(game: &ProcgenGame, assets: &Arc<ProcgenAssets>, size: usize) -> Vec<u8> {
+    ProcgenRenderer::new(Arc::clone(assets)).draw(game, size)
 }
 
 /// The pixels `lo..hi` whose centres lie in `[a, a + len)`, clipped to `0..size`.
