@@ -2,6 +2,7 @@
 //! past bombs and the fire below to the mushroom, throwing stars to clear bombs.
 
 use super::DistributionMode;
+use super::draw::{self, Frame};
 use super::engine::{
     AGENT, Asset, EXPLOSION, Engine, GameLogic, PLATFORM_BACKGROUNDS, PLAYER, SPACE, WALL_OBJ,
 };
@@ -37,6 +38,8 @@ const START_X: i32 = 5;
 /// Ceilings are this far above a section's highest ledge.
 const CEILING_HEIGHT: i32 = 11;
 const PI: f32 = std::f32::consts::PI;
+/// Colour of the jump-charge bar (`charge_color`).
+const CHARGE_COLOR: [u8; 3] = [66, 245, 135];
 
 const WALLS: [Asset; 3] = [
     ("misc_assets/tile_bricksGrey.png", 64, 64),
@@ -222,6 +225,38 @@ impl GameLogic for Ninja {
             THROWING_STAR => &[("misc_assets/saw.png", 128, 128)],
             _ => &[],
         }
+    }
+
+    /// `Ninja::image_for_type`: the agent idles on the ground, else walks (two frames alternating
+    /// every 5 steps, the first in the air); the sprite is mirrored by `is_reflected`.
+    fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
+        if kind == PLAYER {
+            let a = &eng.entities[AGENT];
+            return if f64::from(a.vx.abs()) < 0.01 && eng.action_vx == 0.0 && self.has_support {
+                PLAYER
+            } else if eng.cur_time / 5 % 2 == 0 || !self.has_support {
+                PLAYER_RIGHT1
+            } else {
+                PLAYER_RIGHT2
+            };
+        }
+        kind.abs()
+    }
+
+    /// `Ninja::theme_for_grid_obj`: the level's wall theme for walls.
+    fn theme_for_grid_obj(&self, _eng: &Engine, kind: i32) -> i32 {
+        if is_wall(kind) { self.wall_theme } else { 0 }
+    }
+
+    /// `Ninja::game_draw`: the base picture, then the jump-charge bar on the left, growing
+    /// upwards from half a unit above the bottom.
+    fn game_draw(&self, eng: &Engine, f: &mut Frame) {
+        draw::basic_game_draw(self, eng, f);
+        let bar_height = 3.0 * self.jump_charge;
+        // `visibility - .5 - bar_height` is a double expression passed as a float
+        let top = (f64::from(eng.visibility) - 0.5 - f64::from(bar_height)) as f32;
+        let r = f.abs_rect(0.25, top, 0.5, bar_height);
+        f.p.fill_rect(r, CHARGE_COLOR, 255);
     }
 
     fn handle_agent_collision(&mut self, eng: &mut Engine, idx: usize) {
