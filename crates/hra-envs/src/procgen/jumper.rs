@@ -4,10 +4,12 @@
 use std::collections::BTreeSet;
 
 use super::DistributionMode;
+use super::draw::{self, Frame};
 use super::engine::{
-    AGENT, Asset, Engine, GameLogic, PLATFORM_BACKGROUNDS, PLAYER, SPACE, TRAIL, WALL_OBJ,
+    AGENT, Asset, Engine, Entity, GameLogic, PLATFORM_BACKGROUNDS, PLAYER, SPACE, TRAIL, WALL_OBJ,
 };
 use super::mazegen::MazeGen;
+use super::painter::RectF;
 use super::roomgen;
 
 /// Entity type of the carrot (the goal).
@@ -66,6 +68,27 @@ const WALLS: [Asset; 4] = [
     ("platformer/tileBrown_09.png", 64, 64),
 ];
 
+/// Colour of the compass disc (`clock_color`).
+const CLOCK_COLOR: [u8; 3] = [168, 166, 158];
+/// Colour of the compass needle and the distance bar (`highlight_color`).
+const HIGHLIGHT_COLOR: [u8; 3] = [252, 186, 3];
+/// The puff under the agent on a jump in the air: white at alpha 120.
+const PUFF_COLOR: [u8; 4] = [255, 255, 255, 120];
+
+/// `get_theta`: the angle from `src` to `target` (float differences, `atan2`).
+fn theta(src: &Entity, target: &Entity) -> f32 {
+    let dx = target.x - src.x;
+    let dy = target.y - src.y;
+    dy.atan2(dx)
+}
+
+/// `get_distance`: float differences, `sqrt` of the float sum.
+fn distance(p0: &Entity, p1: &Entity) -> f32 {
+    let dx = p0.x - p1.x;
+    let dy = p0.y - p1.y;
+    (dx * dx + dy * dy).sqrt()
+}
+
 fn is_wall(kind: i32) -> bool {
     kind == CAVEWALL || kind == CAVEWALL_TOP
 }
@@ -109,6 +132,73 @@ impl Jumper {
 
     fn can_support(eng: &Engine, obj: i32) -> bool {
         is_wall(obj) || obj == eng.out_of_bounds_object
+    }
+
+    /// `compass_dim` (set by the C++ `game_reset`): the compass side in world units.
+    fn compass_dim(eng: &Engine) -> f32 {
+        match eng.distribution_mode {
+            DistributionMode::Easy => 3.0,
+            DistributionMode::Hard => 2.0,
+        }
+    }
+
+    /// `draw_compass`: a disc in the top-right corner with a needle towards the carrot, a bar
+    /// below it as long as the distance to the carrot (in world diagonals), and a puff under the
+    /// agent on a jump in the air.
+    fn draw_compass(&self, eng: &Engine, f: &mut Frame) {
+        let compass_dim = Self::compass_dim(eng);
+        let view_dim = f.view.view_dim;
+        // `view_dim - compass_dim - .25` is a double expression passed as a float
+        let left = (f64::from(view_dim - compass_dim) - 0.25) as f32;
+        let compass_rect = f.abs_rect(left, 0.25, compass_dim, compass_dim);
+        f.p.draw_ellipse(
+            compass_rect,
+            Some([CLOCK_COLOR[0], CLOCK_COLOR[1], CLOCK_COLOR[2], 255]),
+            Some((CLOCK_COLOR, 1)),
+        );
+
+        // `rect.width() / (256.0 / compass_dim)` in double, stored in a float, passed as the int
+        // pen width of `set_pen_brush_color`
+        let pen_thickness = (f.p.width() as f64 / (256.0 / f64::from(compass_dim))) as f32;
+        let pen_width = pen_thickness as i32;
+        let (ccx, ccy) = compass_rect.center();
+        let (cx, cy) = (ccx as f32, ccy as f32);
+        let cr = (compass_rect.w / 2.0 * 0.95) as f32;
+        let agent = &eng.entities[AGENT];
+        let goal = eng
+            .entities
+            .iter()
+            .find(|e| e.kind == GOAL)
+            .expect("jumper has a goal");
+        let theta = theta(agent, goal);
+        // the float arguments select `drawLine(int, int, int, int)`: each is truncated
+        let x2 = cx + cr * theta.cos();
+        let y2 = cy - cr * theta.sin();
+        f.p.draw_line_pen(
+            (f64::from(cx as i32), f64::from(cy as i32)),
+            (f64::from(x2 as i32), f64::from(y2 as i32)),
+            HIGHLIGHT_COLOR,
+            pen_width,
+        );
+
+        let dist = distance(agent, goal);
+        let dist_pct = (f64::from(dist) / (f64::from(eng.main_width) * 2f64.sqrt())) as f32;
+        let bar_thickness = compass_dim / 8.0;
+        let top = (0.25 + f64::from(compass_dim)) as f32;
+        let dist_rect = f.abs_rect(left, top, compass_dim * dist_pct, bar_thickness);
+        f.p.fill_rect(dist_rect, HIGHLIGHT_COLOR, 255);
+
+        if self.jump_delta < 0 && !self.has_support {
+            let r1 = f.object_rect(agent);
+            // `QRect(int, int, int, int)` from qreal expressions: truncated
+            let puff = RectF::new(
+                f64::from(r1.x as i32),
+                f64::from((r1.y + r1.h * (5.0 / 6.0)) as i32),
+                f64::from(r1.w as i32),
+                f64::from((r1.h / 3.0) as i32),
+            );
+            f.p.draw_ellipse(puff, Some(PUFF_COLOR), None);
+        }
     }
 
     fn fill_grid(eng: &mut Engine, v: i32) {
@@ -199,6 +289,37 @@ impl GameLogic for Jumper {
             CAVEWALL => &WALLS,
             _ => &[],
         }
+    }
+
+    /// `Jumper::image_for_type`: the bunny stands still on the ground, else walks (two frames
+    /// alternating every 5 steps, the first in the air).
+    fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
+        if kind == PLAYER {
+            let a = &eng.entities[AGENT];
+            let walk1 = eng.cur_time / 5 % 2 == 0 || !self.has_support;
+            return if f64::from(a.vx.abs()) < 0.01 && eng.action_vx == 0.0 && self.has_support {
+                PLAYER
+            } else if self.facing_right {
+                if walk1 { PLAYER_RIGHT1 } else { PLAYER_RIGHT2 }
+            } else if walk1 {
+                PLAYER_LEFT1
+            } else {
+                PLAYER_LEFT2
+            };
+        }
+        kind.abs()
+    }
+
+    /// `Jumper::theme_for_grid_obj`: the level's wall theme for both wall kinds.
+    fn theme_for_grid_obj(&self, _eng: &Engine, kind: i32) -> i32 {
+        if is_wall(kind) { self.wall_theme } else { 0 }
+    }
+
+    /// `Jumper::game_draw`: the base picture, then the compass (every mode hra has; the C++
+    /// skips it only in memory mode).
+    fn game_draw(&self, eng: &Engine, f: &mut Frame) {
+        draw::basic_game_draw(self, eng, f);
+        self.draw_compass(eng, f);
     }
 
     fn handle_agent_collision(&mut self, eng: &mut Engine, idx: usize) {
