@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use hra_envs::procgen::assets::ProcgenAssets;
-use hra_envs::procgen::render::{OBS_SIZE, render_procgen};
+use hra_envs::procgen::render::{OBS_SIZE, ProcgenRenderer};
 use hra_envs::procgen::{GameId, ProcgenGame, Trace, read_trace_file};
 
 /// Mean absolute error per game must stay at or below this (0–255 scale).
@@ -87,7 +87,13 @@ fn index() -> (Vec<String>, Vec<usize>, BTreeMap<String, usize>) {
 }
 
 /// hra's frames of one strip: the trace's level replayed with its actions, drawn after `steps`.
-fn draw_strip(assets: &ProcgenAssets, strip: &str, steps: &[usize], frames: usize) -> Vec<Vec<u8>> {
+fn draw_strip(
+    assets: &std::sync::Arc<ProcgenAssets>,
+    strip: &str,
+    steps: &[usize],
+    frames: usize,
+) -> Vec<Vec<u8>> {
+    let renderer = ProcgenRenderer::new(std::sync::Arc::clone(assets));
     let trace_name = strip.replace(".png", "x1.json.gz");
     let trace = Trace::parse(&read_trace_file(&data().join(&trace_name)).unwrap()).unwrap();
     let mut game = ProcgenGame::new(trace.options().unwrap()).unwrap();
@@ -98,7 +104,7 @@ fn draw_strip(assets: &ProcgenAssets, strip: &str, steps: &[usize], frames: usiz
             game.act(trace.steps[t].a);
             t += 1;
         }
-        out.push(render_procgen(&game, assets, OBS_SIZE));
+        out.push(renderer.draw(&game, OBS_SIZE));
     }
     out
 }
