@@ -2,9 +2,11 @@
 //! right end past pits of lava, saws and walking enemies.
 
 use super::DistributionMode;
+use super::draw;
 use super::engine::{
     AGENT, Asset, Engine, GameLogic, PLATFORM_BACKGROUNDS, PLAYER, TRAIL, WALL_OBJ,
 };
+use super::painter::RectF;
 
 /// Grid id of the coin (the goal).
 pub const GOAL: i32 = 1;
@@ -396,6 +398,40 @@ impl GameLogic for CoinRun {
             SAW2 => &[("kenney/Enemies/sawHalf_move.png", 128, 128)],
             CRATE => &CRATES,
             _ => &[],
+        }
+    }
+
+    /// `CoinRun::get_adjusted_image_rect`: the alien's sprites are taller than its box.
+    fn adjusted_image_rect(&self, _eng: &Engine, kind: i32, rect: RectF) -> RectF {
+        if kind == PLAYER || kind == PLAYER_JUMP || kind == PLAYER_RIGHT1 || kind == PLAYER_RIGHT2 {
+            // the C++ literals are doubles
+            draw::adjust_rect(rect, RectF::new(0.0, -0.7415, 1.0, 1.7415))
+        } else {
+            rect
+        }
+    }
+
+    /// `CoinRun::theme_for_grid_obj`: ground in the level's wall theme.
+    fn theme_for_grid_obj(&self, _eng: &Engine, kind: i32) -> i32 {
+        if is_wall(kind) { self.wall_theme } else { 0 }
+    }
+
+    /// `CoinRun::image_for_type`: the agent standing (still on support) or walking (two sprites
+    /// alternating every 5 steps, the first while in the air); enemy barriers invisible.
+    fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
+        if kind == PLAYER {
+            let a = &eng.entities[AGENT];
+            if f64::from(a.vx.abs()) < 0.01 && eng.action_vx == 0.0 && self.has_support {
+                PLAYER
+            } else if eng.cur_time / 5 % 2 == 0 || !self.has_support {
+                PLAYER_RIGHT1
+            } else {
+                PLAYER_RIGHT2
+            }
+        } else if kind == ENEMY_BARRIER {
+            -1
+        } else {
+            kind.abs()
         }
     }
 

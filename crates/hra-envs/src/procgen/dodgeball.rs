@@ -2,7 +2,7 @@
 //! while dodging theirs, then reach the opened door.
 
 use super::DistributionMode;
-use super::engine::{AGENT, Asset, Engine, GameLogic, PLAYER, TOPDOWN_BACKGROUNDS};
+use super::engine::{AGENT, Asset, Engine, Entity, GameLogic, PLAYER, TOPDOWN_BACKGROUNDS};
 
 /// Entity type of a lava wall (touching it ends the episode).
 pub const LAVA_WALL: i32 = 1;
@@ -310,6 +310,28 @@ impl GameLogic for Dodgeball {
                 ("misc_assets/spaceEffect9.png", 69, 71),
             ],
             _ => &[],
+        }
+    }
+
+    /// `DodgeballGame::image_for_type`: the door green once every enemy is out.
+    fn image_for_type(&self, _eng: &Engine, kind: i32) -> i32 {
+        if kind == DOOR {
+            if self.num_enemies == 0 {
+                DOOR_OPEN
+            } else {
+                DOOR
+            }
+        } else {
+            kind.abs()
+        }
+    }
+
+    /// `DodgeballGame::get_tile_aspect_ratio`: lava walls tiled along their long side.
+    fn tile_aspect_ratio(&self, e: &Entity) -> f32 {
+        if e.kind == LAVA_WALL {
+            if e.rx > e.ry { 1.0 } else { -1.0 }
+        } else {
+            0.0
         }
     }
 

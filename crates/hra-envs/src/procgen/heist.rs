@@ -3,7 +3,7 @@
 
 use super::DistributionMode;
 use super::engine::{
-    AGENT, AGENT_OBJ, Asset, DOOR_OBJ, EXIT_OBJ, Engine, GameLogic, KEY_OBJ, PLAYER, SPACE,
+    AGENT, AGENT_OBJ, Asset, DOOR_OBJ, EXIT_OBJ, Engine, Entity, GameLogic, KEY_OBJ, PLAYER, SPACE,
     TOPDOWN_BACKGROUNDS, WALL_OBJ,
 };
 use super::mazegen::{MAZE_OFFSET, MazeGen};
@@ -87,6 +87,15 @@ impl GameLogic for Heist {
             return !self.has_keys[t.image_theme as usize];
         }
         self.is_blocked(eng, src, t.kind, is_horizontal)
+    }
+
+    /// `HeistGame::should_draw_entity`: a key on the HUD ring only once it is collected.
+    fn should_draw_entity(&self, _eng: &Engine, e: &Entity) -> bool {
+        if e.kind == KEY_ON_RING {
+            self.has_keys[e.image_theme as usize]
+        } else {
+            true
+        }
     }
 
     fn handle_agent_collision(&mut self, eng: &mut Engine, idx: usize) {

@@ -149,6 +149,15 @@ impl GameLogic for Miner {
             && (target == BOULDER || target == MOVING_BOULDER || target == OOB_WALL)
     }
 
+    /// `MinerGame::image_for_type`: falling boulders and diamonds look like resting ones.
+    fn image_for_type(&self, _eng: &Engine, kind: i32) -> i32 {
+        match kind {
+            MOVING_BOULDER => BOULDER,
+            MOVING_DIAMOND => DIAMOND,
+            _ => kind.abs(),
+        }
+    }
+
     fn will_reflect(&self, src: i32, target: i32) -> bool {
         src == ENEMY
             && matches!(

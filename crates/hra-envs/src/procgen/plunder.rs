@@ -2,6 +2,7 @@
 //! across the lanes above, hitting those of the legend's colour before its ammunition runs out.
 
 use super::DistributionMode;
+use super::draw::{self, Frame};
 use super::engine::{
     AGENT, Asset, EXPLOSION, Engine, Entity, GameLogic, WATER_SURFACE_BACKGROUNDS,
 };
@@ -116,6 +117,23 @@ impl GameLogic for Plunder {
 
     fn should_preserve_type_themes(&self, kind: i32) -> bool {
         kind == SHIP
+    }
+
+    /// `PlunderGame::game_draw`: the base drawing, then two bars along the top: the ammunition
+    /// left (green) and the share of the target quota hit (pink).
+    fn game_draw(&self, eng: &Engine, f: &mut Frame) {
+        draw::basic_game_draw(self, eng, f);
+        let juice_color = [66, 245, 135];
+        let progress_color = [245, 66, 144];
+        let mw = eng.main_width as f32;
+        let juice = f.abs_rect(0.25, 0.25, mw * self.juice_left, 0.5);
+        f.p.fill_rect(juice, juice_color, 255);
+        // `main_width * (targets_hit * 1.0 / target_quota)`: double, passed as a float
+        let progress_w = (f64::from(eng.main_width)
+            * (f64::from(self.targets_hit) / f64::from(TARGET_QUOTA)))
+            as f32;
+        let progress = f.abs_rect(0.25, 0.75, progress_w, 0.5);
+        f.p.fill_rect(progress, progress_color, 255);
     }
 
     fn handle_collision(&mut self, eng: &mut Engine, src: usize, target: usize) {
