@@ -6,14 +6,16 @@
 //! Each operation follows the raster engine's own integer arithmetic:
 //! - `fillRect(QRectF)`: the pixels `[round(left), round(right)) × [round(top), round(bottom))`
 //!   (`toNormalizedFillRect`), source-over with the colour's alpha times the opacity;
-//! - `drawImage` under a translation or scale: `qt_scale_image_32bit` — the target's edges
-//!   rounded, and the source stepped in 16.16 fixed point from the first pixel centre;
+//! - `drawImage` under a translation or scale: `qt_scale_image_32bit` (or, for a premultiplied
+//!   image at full opacity, its SSE2 twin with a slightly different fixed-point set-up) — the
+//!   target's edges rounded, and the source stepped in 16.16 fixed point from the first pixel
+//!   centre;
 //! - `drawImage` under a rotation: `qt_transform_image` — the mapped quadrilateral split into
 //!   three trapezoids scanned row by row, the source coordinate stepped in 16.16 fixed point and
 //!   clamped to the image near the edges;
 //! - blending: `Blend_ARGB32_on_32_SourceOver` (premultiplied `src + dst × (255 − αs) / 255`
 //!   with Qt's `BYTE_MUL` rounding), `Blend_ARGB32_on_32_SourceAlpha` when the opacity is below 1
-//!   (the source first scaled by `opacity × 256 × 255 / 256`), and opaque RGB32 images copied.
+//!   (the source first scaled by `⌊opacity × 256⌋ × 255 / 256`), and opaque RGB32 images copied.
 //!
 //! Coordinates are `qreal` (`f64`) as in Qt; the game computes them in `float` before.
 
@@ -256,9 +258,10 @@ impl<'a> Painter<'a> {
         };
     }
 
-    /// The opacity as the raster engine keeps it (`intOpacity = qRound(opacity × 256)`).
+    /// The opacity as the raster engine keeps it (`opacityChanged`:
+    /// `intOpacity = (int) (opacity × 256)`, truncated).
     fn int_opacity(&self) -> u32 {
-        q_round(self.state.opacity * 256.0) as u32
+        (self.state.opacity * 256.0) as u32
     }
 
     /// `fillRect(rect, QColor(r, g, b, a))` without antialiasing.
@@ -335,13 +338,34 @@ impl<'a> Painter<'a> {
         }
     }
 
-    /// `qt_scale_image_32bit` (Qt 5.13) with the whole image as source.
+    /// Qt's scaled `drawImage` with the whole image as source. Two routines of the Qt that
+    /// procgen 0.10.7 links do it, with different fixed-point set-ups:
+    /// - a premultiplied image at full opacity (`Blend::SourceOver`) goes through the SSE2
+    ///   `qt_scale_image_argb32_on_argb32_sse2`: steps `ix = 65536 / (target / source)` and a
+    ///   first offset `ceil((tx1 + 0.5 - left) * ix) - 1`;
+    /// - everything else (opaque backgrounds, any image at partial opacity) through the generic
+    ///   `qt_scale_image_32bit`: steps `ix = 65536 * (source / target)` and a first offset
+    ///   `ceil((tx1 + 0.5 - left) * sx * 65536) - 1`.
     fn scale_image(&mut self, tr: RectF, img: &Image, blend: Blend) {
         let (sw, sh) = (img.width as f64, img.height as f64);
-        let sx = tr.w / sw;
-        let sy = tr.h / sh;
-        let ix = (65536.0 / sx) as i32;
-        let iy = (65536.0 / sy) as i32;
+        let sse2 = matches!(blend, Blend::SourceOver);
+        // `sx`, `sy` as each routine defines them (the sign is what the code below tests)
+        let (sx, sy, ix, iy) = if sse2 {
+            let (sx, sy) = (tr.w / sw, tr.h / sh);
+            (sx, sy, (65536.0 / sx) as i32, (65536.0 / sy) as i32)
+        } else {
+            let (sx, sy) = (sw / tr.w, sh / tr.h);
+            (sx, sy, (65536.0 * sx) as i32, (65536.0 * sy) as i32)
+        };
+        // the first source offset along one axis, from the distance of the first pixel centre
+        let first = |d: f64, inv: f64, step: i32, down: bool| -> i32 {
+            let v = if sse2 {
+                d * f64::from(step)
+            } else {
+                d * inv * 65536.0
+            };
+            if down { q_floor(v) + 1 } else { q_ceil(v) - 1 }
+        };
         let (cx1, cx2, cy1, cy2) = (0, self.width as i32, 0, self.height as i32);
         let mut tx1 = q_round(tr.x);
         let mut tx2 = q_round(tr.right());
@@ -367,18 +391,16 @@ impl<'a> Painter<'a> {
         let mut w = tx2 - tx1;
         let (mut basex, mut srcy): (u32, u32);
         if sx < 0.0 {
-            let dstx = q_floor((f64::from(tx1) + 0.5 - tr.right()) * f64::from(ix)) + 1;
+            let dstx = first(f64::from(tx1) + 0.5 - tr.right(), sx, ix, true);
             basex = ((sw * 65536.0) as u32).wrapping_add(dstx as u32);
         } else {
-            let dstx = q_ceil((f64::from(tx1) + 0.5 - tr.x) * f64::from(ix)) - 1;
-            basex = dstx as u32;
+            basex = first(f64::from(tx1) + 0.5 - tr.x, sx, ix, false) as u32;
         }
         if sy < 0.0 {
-            let dsty = q_floor((f64::from(ty1) + 0.5 - tr.bottom()) * f64::from(iy)) + 1;
+            let dsty = first(f64::from(ty1) + 0.5 - tr.bottom(), sy, iy, true);
             srcy = ((sh * 65536.0) as u32).wrapping_add(dsty as u32);
         } else {
-            let dsty = q_ceil((f64::from(ty1) + 0.5 - tr.y) * f64::from(iy)) - 1;
-            srcy = dsty as u32;
+            srcy = first(f64::from(ty1) + 0.5 - tr.y, sy, iy, false) as u32;
         }
         let srch = img.height as i32;
         let srcw = img.width as i32;
