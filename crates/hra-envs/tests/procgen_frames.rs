@@ -3,7 +3,9 @@
 //! 1, 2, 3, 5, 8, 13, 21, 34, 55, 89 and 144 of the easy levels 0–2, the action streams of the
 //! traces `GAME-easy-L{seed}x1.json.gz`) is replayed from its trace and drawn with
 //! `env.art = "procgen"`; per game the mean absolute error (0–255) and the share of pixel channels
-//! within 8 levels must meet the targets below.
+//! within 8 levels must meet the targets below. `tests/data/procgen/frames-hard/` holds the same
+//! for level 0 of every game in hard mode (the traces `GAME-hard-L0x1.json.gz`), checked the same
+//! way.
 //!
 //! The assets are the user's import (`hra env assets procgen`). Without them the test fails when
 //! `CI=true` and otherwise skips, saying why. `HRA_FRAMES_OUT=DIR` writes each strip as hra draws
@@ -61,9 +63,9 @@ fn assets_or_skip() -> Option<std::sync::Arc<ProcgenAssets>> {
     }
 }
 
-/// The strips of the fixture and the frames' steps.
-fn index() -> (Vec<String>, Vec<usize>, BTreeMap<String, usize>) {
-    let text = std::fs::read_to_string(data().join("frames/index.json")).unwrap();
+/// The strips of a fixture directory and the frames' steps.
+fn index(dir: &str) -> (Vec<String>, Vec<usize>) {
+    let text = std::fs::read_to_string(data().join(dir).join("index.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     let strips = v["strips"]
         .as_array()
@@ -77,21 +79,15 @@ fn index() -> (Vec<String>, Vec<usize>, BTreeMap<String, usize>) {
         .iter()
         .map(|s| s.as_u64().unwrap() as usize)
         .collect();
-    let replayable = v["replayable_frames"]
-        .as_object()
-        .unwrap()
-        .iter()
-        .map(|(k, n)| (k.clone(), n.as_u64().unwrap() as usize))
-        .collect();
-    (strips, steps, replayable)
+    (strips, steps)
 }
 
-/// hra's frames of one strip: the trace's level replayed with its actions, drawn after `steps`.
+/// hra's frames of one strip: the trace's level replayed with its actions, drawn after each of
+/// `steps` that the trace reaches (a trace stops after 3 episodes; the real strips go on).
 fn draw_strip(
     assets: &std::sync::Arc<ProcgenAssets>,
     strip: &str,
     steps: &[usize],
-    frames: usize,
 ) -> Vec<Vec<u8>> {
     let renderer = ProcgenRenderer::new(std::sync::Arc::clone(assets));
     let trace_name = strip.replace(".png", "x1.json.gz");
@@ -99,7 +95,7 @@ fn draw_strip(
     let mut game = ProcgenGame::new(trace.options().unwrap()).unwrap();
     let mut out = Vec::new();
     let mut t = 0;
-    for &at in &steps[..frames] {
+    for &at in steps.iter().filter(|&&at| at <= trace.steps.len()) {
         while t < at {
             game.act(trace.steps[t].a);
             t += 1;
@@ -109,20 +105,51 @@ fn draw_strip(
     out
 }
 
-/// Per game: (sum of absolute errors, channels, channels within CLOSE).
+/// Per game: absolute errors, channels, channels within CLOSE, frames, identical frames.
 #[derive(Default, Clone, Copy)]
 struct Tally {
     abs_err: u64,
     channels: u64,
     close: u64,
+    frames: u64,
+    identical: u64,
 }
 
 #[test]
 fn procgen_frames_match_the_real_package() {
+    compare("frames");
+}
+
+#[test]
+fn procgen_hard_mode_frames_match_the_real_package() {
+    compare("frames-hard");
+}
+
+/// The same state drawn twice, by two renderers, gives the same bytes.
+#[test]
+fn frames_of_one_state_are_identical_from_run_to_run() {
     let Some(assets) = assets_or_skip() else {
         return;
     };
-    let (strips, steps, replayable) = index();
+    let (_, steps) = index("frames");
+    for strip in [
+        "coinrun-easy-L0.png",
+        "bossfight-easy-L1.png",
+        "jumper-easy-L2.png",
+    ] {
+        assert_eq!(
+            draw_strip(&assets, strip, &steps),
+            draw_strip(&assets, strip, &steps),
+            "{strip}"
+        );
+    }
+}
+
+fn compare(dir: &str) {
+    let Some(assets) = assets_or_skip() else {
+        return;
+    };
+    let (strips, steps) = index(dir);
     let out_dir = std::env::var_os("HRA_FRAMES_OUT").map(PathBuf::from);
     if let Some(d) = &out_dir {
         std::fs::create_dir_all(d).unwrap();
@@ -138,14 +165,14 @@ fn procgen_frames_match_the_real_package() {
         {
             continue;
         }
-        let (w, h, real) = read_png(&data().join("frames").join(strip));
+        let (w, h, real) = read_png(&data().join(dir).join(strip));
         assert_eq!((h, w % OBS_SIZE), (OBS_SIZE, 0), "{strip}");
-        let n = replayable[strip];
-        let ours = draw_strip(&assets, strip, &steps, n);
+        let ours = draw_strip(&assets, strip, &steps);
         let tally = per_game.entry(game).or_default();
         let mut strip_ours = vec![0u8; w * h * 3];
         let mut diff = vec![0u8; w * h * 3];
         for (k, frame) in ours.iter().enumerate() {
+            let mut same = true;
             for y in 0..OBS_SIZE {
                 for x in 0..OBS_SIZE {
                     for c in 0..3 {
@@ -156,23 +183,32 @@ fn procgen_frames_match_the_real_package() {
                         tally.abs_err += u64::from(d);
                         tally.channels += 1;
                         tally.close += u64::from(d <= CLOSE);
+                        same &= d == 0;
                         strip_ours[i] = o;
                         diff[i] = d.saturating_mul(4);
                     }
                 }
             }
+            tally.frames += 1;
+            tally.identical += u64::from(same);
         }
         if let Some(d) = &out_dir {
             write_png(&d.join(strip), w, h, &strip_ours);
+            // (the hard strips have their own names, so one directory holds both sets)
             write_png(&d.join(strip.replace(".png", "-diff.png")), w, h, &diff);
         }
     }
     let mut failed = Vec::new();
-    println!("game        MAE   within {CLOSE}");
+    println!("{dir}: game      MAE   within {CLOSE}   identical frames");
     for (game, t) in &per_game {
         let mae = t.abs_err as f64 / t.channels as f64;
         let close = t.close as f64 / t.channels as f64;
-        println!("{game:<10} {mae:5.2}  {:6.2} %", close * 100.0);
+        println!(
+            "{dir}: {game:<10} {mae:5.2}  {:6.2} %   {}/{}",
+            close * 100.0,
+            t.identical,
+            t.frames
+        );
         if mae > MAX_MAE || close < MIN_CLOSE_SHARE {
             failed.push(format!(
                 "{game} (MAE {mae:.2}, {:.2} % within {CLOSE})",
