@@ -145,6 +145,33 @@ fn frames_of_one_state_are_identical_from_run_to_run() {
     }
 }
 
+/// The cached background-and-grid layer never shows: at every step of every easy and hard
+/// trace of every game, a renderer that reuses it draws what one drawing everything draws.
+#[test]
+fn the_cached_layer_draws_what_a_full_redraw_draws() {
+    let Some(assets) = assets_or_skip() else {
+        return;
+    };
+    for game in GameId::ALL {
+        for name in ["easy-L0x1", "easy-L1x1", "easy-L1000x50", "hard-L0x1"] {
+            let file = format!("{}-{name}.json.gz", game.name());
+            let trace = Trace::parse(&read_trace_file(&data().join(&file)).unwrap()).unwrap();
+            let mut g = ProcgenGame::new(trace.options().unwrap()).unwrap();
+            let renderer = ProcgenRenderer::new(std::sync::Arc::clone(&assets));
+            let (mut cached, mut full) = (
+                vec![0; OBS_SIZE * OBS_SIZE * 3],
+                vec![1; OBS_SIZE * OBS_SIZE * 3],
+            );
+            for (t, step) in trace.steps.iter().enumerate() {
+                renderer.draw_into(&g, OBS_SIZE, &mut cached);
+                renderer.draw_uncached_into(&g, OBS_SIZE, &mut full);
+                assert!(cached == full, "{file}: step {t}");
+                g.act(step.a);
+            }
+        }
+    }
+}
+
 fn compare(dir: &str) {
     let Some(assets) = assets_or_skip() else {
         return;

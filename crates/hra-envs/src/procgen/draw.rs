@@ -15,7 +15,7 @@
 //!    `adjusted_image_rect`, at the entity's `alpha`, rotated about its centre by `rotation`, or
 //!    tiled by `tile_aspect_ratio`.
 
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use super::assets::{Image, ProcgenAssets};
 use super::engine::{Engine, Entity, GameLogic, INVALID_OBJ, SPACE};
@@ -65,6 +65,80 @@ pub(crate) struct Frame<'a, 'p> {
     pub assets: &'a ProcgenAssets,
     /// The game's sprites by image index.
     pub sprites: &'a SpriteCache,
+    /// The background and grid of an earlier frame, reused while they cannot have changed.
+    layer: Option<(&'a LayerCache, LayerKey)>,
+    /// Whether `draw_background` restored the cached layer (the grid is in it too).
+    restored: bool,
+}
+
+/// What the background and the grid layer of a frame depend on besides the grid cells: the
+/// picture size, the level's background and world size, the view, and whatever the game says
+/// its grid art depends on ([`GameLogic::static_layer_state`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct LayerKey {
+    size: usize,
+    background_index: i32,
+    bg_pct_x: u32,
+    main_width: i32,
+    main_height: i32,
+    unit: u32,
+    x_off: u32,
+    y_off: u32,
+    game_state: u64,
+}
+
+/// The canvas right after `draw_background` and the grid of `draw_foreground`, with what it was
+/// drawn from. A frame whose key and grid match starts from a copy of it instead of drawing the
+/// background picture and every cell again (most of a step's drawing in the games whose view
+/// stands still). Games whose art outside entities changes otherwise opt out through
+/// [`GameLogic::static_layer_state`]; entities drawn under the grid (`render_z == -1`) switch
+/// it off for the frame.
+#[derive(Debug, Default)]
+pub struct LayerCache {
+    inner: Mutex<Option<Layer>>,
+}
+
+#[derive(Debug)]
+struct Layer {
+    key: LayerKey,
+    grid: Vec<i32>,
+    pixels: Vec<u32>,
+}
+
+impl Frame<'_, '_> {
+    /// `draw_background`'s shortcut: the cached layer when it is this frame's.
+    fn restore_layer(&mut self, eng: &Engine) -> bool {
+        let Some((cache, key)) = self.layer else {
+            return false;
+        };
+        let guard = cache.inner.lock().unwrap_or_else(|p| p.into_inner());
+        match guard.as_ref() {
+            Some(l) if l.key == key && l.grid == eng.grid.cells() => {
+                self.p.buffer_mut().copy_from_slice(&l.pixels);
+                self.restored = true;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Keeps the canvas as the layer of this frame's key (after the grid is drawn).
+    fn save_layer(&mut self, eng: &Engine) {
+        let Some((cache, key)) = self.layer else {
+            return;
+        };
+        let mut guard = cache.inner.lock().unwrap_or_else(|p| p.into_inner());
+        let layer = guard.get_or_insert_with(|| Layer {
+            key,
+            grid: Vec::new(),
+            pixels: Vec::new(),
+        });
+        layer.key = key;
+        layer.grid.clear();
+        layer.grid.extend_from_slice(eng.grid.cells());
+        layer.pixels.clear();
+        layer.pixels.extend_from_slice(self.p.buffer_mut());
+    }
 }
 
 impl<'a> Frame<'a, '_> {
@@ -85,16 +159,6 @@ impl<'a> Frame<'a, '_> {
         let r = self.view.object_rect(e);
         RectF::from_f32(r.x, r.y, r.w, r.h)
     }
-
-    /// The sprite `rel`, mirrored when `reflected`.
-    pub fn sprite(&self, rel: &str, reflected: bool) -> &'a Image {
-        let assets: &'a ProcgenAssets = self.assets;
-        if reflected {
-            assets.mirrored(rel)
-        } else {
-            assets.image(rel)
-        }
-    }
 }
 
 /// Draws `game_draw` of `logic` in state `eng` into `p` (`size × size`).
@@ -104,13 +168,34 @@ pub(crate) fn game_draw<L: GameLogic + ?Sized>(
     view: View,
     assets: &ProcgenAssets,
     sprites: &SpriteCache,
+    layer: Option<&LayerCache>,
     p: &mut Painter<'_>,
 ) {
+    let under_grid = eng.entities.iter().any(|e| e.render_z == -1);
+    let layer = match (layer, logic.static_layer_state(eng)) {
+        (Some(cache), Some(game_state)) if !under_grid => Some((
+            cache,
+            LayerKey {
+                size: p.width(),
+                background_index: eng.background_index,
+                bg_pct_x: eng.bg_pct_x.to_bits(),
+                main_width: eng.main_width,
+                main_height: eng.main_height,
+                unit: view.unit.to_bits(),
+                x_off: view.x_off.to_bits(),
+                y_off: view.y_off.to_bits(),
+                game_state,
+            },
+        )),
+        _ => None,
+    };
     let mut f = Frame {
         p,
         view,
         assets,
         sprites,
+        layer,
+        restored: false,
     };
     logic.game_draw(eng, &mut f);
 }
@@ -123,6 +208,9 @@ pub(crate) fn basic_game_draw<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f:
 
 /// `BasicAbstractGame::draw_background`.
 pub(crate) fn basic_draw_background<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
+    if f.restore_layer(eng) {
+        return;
+    }
     let (w, h) = (f.p.width() as f64, f.p.height() as f64);
     f.p.fill_rect(RectF::new(0.0, 0.0, w, h), [0, 0, 0], 255);
     let (mw, mh) = (eng.main_width as f32, eng.main_height as f32);
@@ -158,6 +246,16 @@ pub(crate) fn adjust_rect(rect: RectF, adj: RectF) -> RectF {
 /// `BasicAbstractGame::draw_foreground` (without `paint_vel_info`, which the envs leave off).
 pub(crate) fn basic_draw_foreground<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
     draw_entities(logic, eng, f, -1);
+    if !f.restored {
+        draw_grid(logic, eng, f);
+        f.save_layer(eng);
+    }
+    draw_entities(logic, eng, f, 0);
+    draw_entities(logic, eng, f, 1);
+}
+
+/// The grid part of `draw_foreground`: every cell in view through `draw_image`.
+fn draw_grid<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
     let (lx, hx, ly, hy) = if f.view.center_agent {
         // the C++ member `visibility` as `prepare_for_drawing` left it: some games' `choose_center`
         // sets it (fruitbot, climber), so it is `choose_center`'s, not the engine's field
@@ -183,8 +281,6 @@ pub(crate) fn basic_draw_foreground<L: GameLogic + ?Sized>(logic: &L, eng: &Engi
             draw_image(logic, eng, f, r, 0.0, false, kind, theme, 1.0, 0.0);
         }
     }
-    draw_entities(logic, eng, f, 0);
-    draw_entities(logic, eng, f, 1);
 }
 
 /// `draw_entities`: every entity of layer `render_z`, in list order.

@@ -513,6 +513,12 @@ pub(crate) trait GameLogic {
     /// `draw_grid_obj`: a type ≥ 100 (no PNG), other than `SPACE`; the base class would
     /// assert (it only fills monochrome squares), so games that draw such types override it.
     fn draw_grid_obj(&self, _eng: &Engine, _f: &mut Frame, _rect: RectF, _kind: i32, _theme: i32) {}
+    /// What the background and grid art depend on besides the grid cells, the level and the
+    /// view (hra's cache of that layer, see [`draw::LayerCache`]); `None`: they change in other
+    /// ways (a scrolling background), never reuse them.
+    fn static_layer_state(&self, _eng: &Engine) -> Option<u64> {
+        Some(0)
+    }
     /// `game_draw`.
     fn game_draw(&self, eng: &Engine, f: &mut Frame) {
         draw::basic_game_draw(self, eng, f);

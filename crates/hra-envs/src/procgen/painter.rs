@@ -197,6 +197,11 @@ impl<'a> Painter<'a> {
         }
     }
 
+    /// The target's pixels.
+    pub fn buffer_mut(&mut self) -> &mut [u32] {
+        self.buf
+    }
+
     /// Width of the target in pixels.
     pub fn width(&self) -> usize {
         self.width

@@ -31,7 +31,7 @@ use super::art::{self, Art, Rgb, Sprite, TEX};
 use std::sync::Arc;
 
 use super::assets::ProcgenAssets;
-use super::draw::{self, SpriteCache};
+use super::draw::{self, LayerCache, SpriteCache};
 use super::engine::{
     EXPLOSION, EXPLOSION5, Entity, INVALID_OBJ, PLAYER, SPACE, TRAIL, WALL_OBJ, ceil_f32, floor_f32,
 };
@@ -153,6 +153,7 @@ impl View {
 pub struct ProcgenRenderer {
     assets: Arc<ProcgenAssets>,
     sprites: SpriteCache,
+    layer: LayerCache,
 }
 
 impl ProcgenRenderer {
@@ -161,6 +162,7 @@ impl ProcgenRenderer {
         Self {
             assets,
             sprites: SpriteCache::default(),
+            layer: LayerCache::default(),
         }
     }
 
@@ -171,6 +173,22 @@ impl ProcgenRenderer {
 
     /// `game` drawn `size × size` as RGB bytes into `out`.
     pub fn draw_into(&self, game: &ProcgenGame, size: usize, out: &mut [u8]) {
+        self.draw_with(game, size, out, Some(&self.layer));
+    }
+
+    /// [`ProcgenRenderer::draw_into`] drawing everything, without the cached background and
+    /// grid layer (what the cache must reproduce).
+    pub fn draw_uncached_into(&self, game: &ProcgenGame, size: usize, out: &mut [u8]) {
+        self.draw_with(game, size, out, None);
+    }
+
+    fn draw_with(
+        &self,
+        game: &ProcgenGame,
+        size: usize,
+        out: &mut [u8],
+        layer: Option<&LayerCache>,
+    ) {
         assert_eq!(out.len(), size * size * 3, "render buffer size");
         thread_local! {
             static CANVAS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
@@ -185,6 +203,7 @@ impl ProcgenRenderer {
                 View::of(game, size),
                 &self.assets,
                 &self.sprites,
+                layer,
                 &mut p,
             );
             rgb32_to_rgb888(buf, out);

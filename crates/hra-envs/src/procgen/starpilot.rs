@@ -289,6 +289,11 @@ impl StarPilot {
 }
 
 impl GameLogic for StarPilot {
+    /// The background scrolls with time (`game_draw`): no frame reuses another's.
+    fn static_layer_state(&self, _eng: &Engine) -> Option<u64> {
+        None
+    }
+
     fn backgrounds(&self) -> &'static [&'static str] {
         SPACE_BACKGROUNDS
     }
