@@ -90,54 +90,81 @@ struct LayerKey {
 /// The canvas right after `draw_background` and the grid of `draw_foreground`, with what it was
 /// drawn from. A frame whose key and grid match starts from a copy of it instead of drawing the
 /// background picture and every cell again (most of a step's drawing in the games whose view
-/// stands still). Games whose art outside entities changes otherwise opt out through
-/// [`GameLogic::static_layer_state`]; entities drawn under the grid (`render_z == -1`) switch
-/// it off for the frame.
+/// stands still). Entities drawn under the grid (`render_z == -1`) are part of the layer and of
+/// its key; games whose art outside entities changes otherwise opt out through
+/// [`GameLogic::static_layer_state`].
 #[derive(Debug, Default)]
 pub struct LayerCache {
     inner: Mutex<Option<Layer>>,
 }
 
-#[derive(Debug)]
+#[derive(Debug, Default)]
 struct Layer {
-    key: LayerKey,
+    /// The key of the frame drawn last: a layer is only kept once two frames in a row share a
+    /// key (a view that moves every step would only pay for copies).
+    last_key: Option<LayerKey>,
+    /// The background alone (after `draw_background`).
+    background_key: Option<LayerKey>,
+    background: Vec<u32>,
+    /// The background and the grid (after the grid of `draw_foreground`).
+    full_key: Option<LayerKey>,
     grid: Vec<i32>,
-    pixels: Vec<u32>,
+    full: Vec<u32>,
 }
 
 impl Frame<'_, '_> {
-    /// `draw_background`'s shortcut: the cached layer when it is this frame's.
+    /// `draw_background`'s shortcut: the cached background (and grid, when it is unchanged) of
+    /// this frame's key; `false` when the background must be drawn.
     fn restore_layer(&mut self, eng: &Engine) -> bool {
         let Some((cache, key)) = self.layer else {
             return false;
         };
-        let guard = cache.inner.lock().unwrap_or_else(|p| p.into_inner());
-        match guard.as_ref() {
-            Some(l) if l.key == key && l.grid == eng.grid.cells() => {
-                self.p.buffer_mut().copy_from_slice(&l.pixels);
-                self.restored = true;
-                true
-            }
-            _ => false,
+        let mut guard = cache.inner.lock().unwrap_or_else(|p| p.into_inner());
+        let l = guard.get_or_insert_with(Layer::default);
+        let steady = l.last_key == Some(key);
+        l.last_key = Some(key);
+        if !steady {
+            self.layer = None; // nothing to reuse or keep this frame
+            return false;
+        }
+        if l.full_key == Some(key) && l.grid == eng.grid.cells() {
+            self.p.buffer_mut().copy_from_slice(&l.full);
+            self.restored = true;
+            return true;
+        }
+        if l.background_key == Some(key) {
+            self.p.buffer_mut().copy_from_slice(&l.background);
+            return true;
+        }
+        false
+    }
+
+    /// Keeps the canvas as the background of this frame's key.
+    fn save_background(&mut self) {
+        let Some((cache, key)) = self.layer else {
+            return;
+        };
+        let mut guard = cache.inner.lock().unwrap_or_else(|p| p.into_inner());
+        let l = guard.get_or_insert_with(Layer::default);
+        if l.background_key != Some(key) {
+            l.background_key = Some(key);
+            l.background.clear();
+            l.background.extend_from_slice(self.p.buffer_mut());
         }
     }
 
-    /// Keeps the canvas as the layer of this frame's key (after the grid is drawn).
+    /// Keeps the canvas as the background and grid of this frame's key (after the grid).
     fn save_layer(&mut self, eng: &Engine) {
         let Some((cache, key)) = self.layer else {
             return;
         };
         let mut guard = cache.inner.lock().unwrap_or_else(|p| p.into_inner());
-        let layer = guard.get_or_insert_with(|| Layer {
-            key,
-            grid: Vec::new(),
-            pixels: Vec::new(),
-        });
-        layer.key = key;
-        layer.grid.clear();
-        layer.grid.extend_from_slice(eng.grid.cells());
-        layer.pixels.clear();
-        layer.pixels.extend_from_slice(self.p.buffer_mut());
+        let l = guard.get_or_insert_with(Layer::default);
+        l.full_key = Some(key);
+        l.grid.clear();
+        l.grid.extend_from_slice(eng.grid.cells());
+        l.full.clear();
+        l.full.extend_from_slice(self.p.buffer_mut());
     }
 }
 
@@ -171,9 +198,8 @@ pub(crate) fn game_draw<L: GameLogic + ?Sized>(
     layer: Option<&LayerCache>,
     p: &mut Painter<'_>,
 ) {
-    let under_grid = eng.entities.iter().any(|e| e.render_z == -1);
     let layer = match (layer, logic.static_layer_state(eng)) {
-        (Some(cache), Some(game_state)) if !under_grid => Some((
+        (Some(cache), Some(game_state)) => Some((
             cache,
             LayerKey {
                 size: p.width(),
@@ -184,7 +210,7 @@ pub(crate) fn game_draw<L: GameLogic + ?Sized>(
                 unit: view.unit.to_bits(),
                 x_off: view.x_off.to_bits(),
                 y_off: view.y_off.to_bits(),
-                game_state,
+                game_state: game_state ^ under_grid_entities(eng),
             },
         )),
         _ => None,
@@ -198,6 +224,26 @@ pub(crate) fn game_draw<L: GameLogic + ?Sized>(
         restored: false,
     };
     logic.game_draw(eng, &mut f);
+}
+
+/// A hash of what the entities drawn under the grid (`render_z == -1`, miner's exit) look
+/// like: they are part of the cached layer.
+fn under_grid_entities(eng: &Engine) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::hash::DefaultHasher::new();
+    for e in eng.entities.iter().filter(|e| e.render_z == -1) {
+        (
+            e.image_type,
+            e.image_theme,
+            e.is_reflected,
+            e.use_abs_coords,
+        )
+            .hash(&mut h);
+        for v in [e.x, e.y, e.rx, e.ry, e.rotation, e.alpha] {
+            v.to_bits().hash(&mut h);
+        }
+    }
+    h.finish()
 }
 
 /// `BasicAbstractGame::game_draw`.
@@ -231,6 +277,7 @@ pub(crate) fn basic_draw_background<L: GameLogic + ?Sized>(logic: &L, eng: &Engi
         let r = adjust_rect(main, RectF::from_f32(-offset_x, 0.0, bg_ar / world_ar, 1.0));
         f.p.draw_image(r, bg, true);
     }
+    f.save_background();
 }
 
 /// `adjust_rect` of `qt-utils.h`: `adj` in fractions of `rect`.
@@ -245,8 +292,8 @@ pub(crate) fn adjust_rect(rect: RectF, adj: RectF) -> RectF {
 
 /// `BasicAbstractGame::draw_foreground` (without `paint_vel_info`, which the envs leave off).
 pub(crate) fn basic_draw_foreground<L: GameLogic + ?Sized>(logic: &L, eng: &Engine, f: &mut Frame) {
-    draw_entities(logic, eng, f, -1);
     if !f.restored {
+        draw_entities(logic, eng, f, -1);
         draw_grid(logic, eng, f);
         f.save_layer(eng);
     }

@@ -1765,10 +1765,18 @@ struct Gradients {
 /// The RGB bytes of an RGB32 buffer (`bgr32_to_rgb888` of `game.cpp`, which reads Qt's
 /// little-endian `0xffRRGGBB` words).
 pub fn rgb32_to_rgb888(src: &[u32], dst: &mut [u8]) {
-    for (d, &s) in dst.chunks_exact_mut(3).zip(src) {
-        d[0] = (s >> 16) as u8;
-        d[1] = (s >> 8) as u8;
-        d[2] = s as u8;
+    let rgb = |s: u32| [(s >> 16) as u8, (s >> 8) as u8, s as u8];
+    // four pixels at a time into twelve bytes (the compiler keeps these in registers)
+    let mut d4 = dst.chunks_exact_mut(12);
+    let mut s4 = src.chunks_exact(4);
+    for (d, s) in (&mut d4).zip(&mut s4) {
+        let [a, b, c, e] = [rgb(s[0]), rgb(s[1]), rgb(s[2]), rgb(s[3])];
+        d.copy_from_slice(&[
+            a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2], e[0], e[1], e[2],
+        ]);
+    }
+    for (d, &s) in d4.into_remainder().chunks_exact_mut(3).zip(s4.remainder()) {
+        d.copy_from_slice(&rgb(s));
     }
 }
 

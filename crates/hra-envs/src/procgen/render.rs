@@ -194,7 +194,7 @@ impl ProcgenRenderer {
             static CANVAS: std::cell::RefCell<Vec<u32>> = const { std::cell::RefCell::new(Vec::new()) };
         }
         CANVAS.with_borrow_mut(|buf| {
-            buf.clear();
+            // every frame starts by covering the whole canvas (black, or a cached layer)
             buf.resize(size * size, 0xff00_0000);
             let mut p = Painter::new(buf, size, size);
             draw::game_draw(
