@@ -113,8 +113,9 @@ pub struct EnvConfig {
     pub distribution_mode: Option<String>,
     /// How Procgen envs draw: `"procgen"` (procgen's own pictures, imported with `hra env assets
     /// procgen`; the paper presets' choice) or `"hra"` (hra's own art, no assets needed). A run
-    /// record without the field is `"hra"`: every run made before the choice existed.
-    #[serde(default)]
+    /// record without the field is `"hra"`: every run made before the choice existed (so
+    /// `"hra"` is left out when written, and those records stay as they were).
+    #[serde(default, skip_serializing_if = "Art::is_hra")]
     pub art: Art,
 }
 
@@ -186,7 +187,11 @@ pub fn load_value(path: &Path, sets: &[String]) -> Result<Value> {
     Ok(value)
 }
 
-/// Applies one `path.to.field=value` override. The path must name an existing field.
+/// Fields a config may leave out (their defaults apply), which `--set` may still set.
+const OPTIONAL_FIELDS: &[&str] = &["env.art", "env.distribution_mode"];
+
+/// Applies one `path.to.field=value` override. The path must name an existing field, or one of
+/// the fields a config may leave out (`env.art`, `env.distribution_mode`).
 pub fn apply_set(root: &mut Value, set: &str) -> Result<()> {
     let (path, raw) = set
         .split_once('=')
@@ -205,7 +210,19 @@ pub fn apply_set(root: &mut Value, set: &str) -> Result<()> {
                 "--set {path}: `{here}` is not a section, so it has no field `{part}`"
             ))
         })?;
-        let known: Vec<String> = obj.keys().cloned().collect();
+        if i + 1 == parts.len() && !obj.contains_key(*part) && OPTIONAL_FIELDS.contains(&path) {
+            obj.insert((*part).to_string(), new);
+            return Ok(());
+        }
+        let mut known: Vec<String> = obj.keys().cloned().collect();
+        for f in OPTIONAL_FIELDS {
+            if let Some((section, leaf)) = f.rsplit_once('.')
+                && section == here
+                && !obj.contains_key(leaf)
+            {
+                known.push(leaf.to_string());
+            }
+        }
         let child = obj.get_mut(*part).ok_or_else(|| {
             let at = if here.is_empty() {
                 "the config".to_string()
@@ -597,6 +614,7 @@ mod tests {
         .unwrap();
         assert_eq!(new.art, Art::Procgen);
         assert_eq!(serde_json::to_value(&new).unwrap()["art"], "procgen");
+        assert!(serde_json::to_value(&old).unwrap().get("art").is_none());
         let bad = serde_json::from_value::<EnvConfig>(json!({
             "id": "procgen-coinrun-v0", "obs": "rgb", "level_start": 0, "num_levels": 0,
             "art": "fancy"

@@ -528,7 +528,6 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
         "threads": cfg.threads,
         "env": cfg.env.id,
         "art": cfg.env.art,
-        "procgen_assets": config::art_assets(cfg.env.art)?,
         "mode": cfg.advantage.mode,
         "head_gammas": heads.head_gammas.as_slice(),
         "weights": heads.weights,
@@ -549,6 +548,9 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
     });
     if let Some(rates) = trainer.training_achievements() {
         summary["training_episodes"] = training_episodes(&rates, last.episodes)?;
+    }
+    if let Some(hash) = config::art_assets(cfg.env.art)? {
+        summary["procgen_assets"] = json!(hash);
     }
     let text = serde_json::to_string_pretty(&summary).context("serialising summary.json")?;
     write_atomic(&run_dir.join("summary.json"), text.as_bytes())?;

@@ -453,6 +453,11 @@ impl Art {
         }
     }
 
+    /// Whether this is hra's own art (the default, left out of run records).
+    pub fn is_hra(&self) -> bool {
+        *self == Art::Hra
+    }
+
     /// Parses `"hra"` / `"procgen"`.
     pub fn parse(name: &str) -> Result<Self, EnvError> {
         match name {

@@ -72,9 +72,8 @@ pub(crate) const WATER_BACKGROUNDS: &[&str] = &[
     "water_backgrounds/underwater2.png",
     "water_backgrounds/underwater3.png",
 ];
-/// `platform_backgrounds` (miner, coinrun, …): 49 platform images followed by the 13 space
-/// backgrounds (`images_load` appends them).
-pub(crate) const PLATFORM_BACKGROUNDS: &[&str] = &[
+/// The 49 images of `platform_backgrounds` before `images_load` appends the space backgrounds.
+const PLATFORM_OWN_BACKGROUNDS: [&str; 49] = [
     "platform_backgrounds/alien_bg.png",
     "platform_backgrounds/another_world_bg.png",
     "platform_backgrounds/back_cave.png",
@@ -124,31 +123,10 @@ pub(crate) const PLATFORM_BACKGROUNDS: &[&str] = &[
     "platform_backgrounds_2/candy2.png",
     "platform_backgrounds_2/candy3.png",
     "platform_backgrounds_2/candy4.png",
-    "space_backgrounds/deep_space_01.png",
-    "space_backgrounds/spacegen_01.png",
-    "space_backgrounds/milky_way_01.png",
-    "space_backgrounds/ez_space_lite_01.png",
-    "space_backgrounds/meyespace_v1_01.png",
-    "space_backgrounds/eye_nebula_01.png",
-    "space_backgrounds/deep_sky_01.png",
-    "space_backgrounds/space_nebula_01.png",
-    "space_backgrounds/Background-1.png",
-    "space_backgrounds/Background-2.png",
-    "space_backgrounds/Background-3.png",
-    "space_backgrounds/Background-4.png",
-    "space_backgrounds/parallax-space-backgound.png",
 ];
-/// `water_surface_backgrounds` (plunder): the first four water images.
-pub(crate) const WATER_SURFACE_BACKGROUNDS: &[&str] = &[
-    "water_backgrounds/water1.png",
-    "water_backgrounds/water2.png",
-    "water_backgrounds/water3.png",
-    "water_backgrounds/water4.png",
-];
-/// `topdown_simple_backgrounds` (chaser).
-pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: &[&str] = &["topdown_backgrounds/floortiles.png"];
 /// `space_backgrounds` (bossfight, caveflyer, starpilot).
-pub(crate) const SPACE_BACKGROUNDS: &[&str] = &[
+pub(crate) const SPACE_BACKGROUNDS: &[&str] = &SPACE_BACKGROUND_IMAGES;
+const SPACE_BACKGROUND_IMAGES: [&str; 13] = [
     "space_backgrounds/deep_space_01.png",
     "space_backgrounds/spacegen_01.png",
     "space_backgrounds/milky_way_01.png",
@@ -163,6 +141,33 @@ pub(crate) const SPACE_BACKGROUNDS: &[&str] = &[
     "space_backgrounds/Background-4.png",
     "space_backgrounds/parallax-space-backgound.png",
 ];
+/// `platform_backgrounds` (miner, coinrun, …): 49 platform images followed by the 13 space
+/// backgrounds (`images_load` appends them).
+pub(crate) const PLATFORM_BACKGROUNDS: &[&str] =
+    &concat_backgrounds::<49, 13, 62>(PLATFORM_OWN_BACKGROUNDS, SPACE_BACKGROUND_IMAGES);
+/// `water_surface_backgrounds` (plunder): the first four water images.
+pub(crate) const WATER_SURFACE_BACKGROUNDS: &[&str] = WATER_BACKGROUNDS.split_at(4).0;
+/// `topdown_simple_backgrounds` (chaser): the first top-down image.
+pub(crate) const TOPDOWN_SIMPLE_BACKGROUNDS: &[&str] = TOPDOWN_BACKGROUNDS.split_at(1).0;
+
+/// `a` followed by `b` (`C = A + B`), in a constant.
+const fn concat_backgrounds<const A: usize, const B: usize, const C: usize>(
+    a: [&'static str; A],
+    b: [&'static str; B],
+) -> [&'static str; C] {
+    assert!(A + B == C);
+    let mut out = [""; C];
+    let mut i = 0;
+    while i < A {
+        out[i] = a[i];
+        i += 1;
+    }
+    while i < C {
+        out[i] = b[i - A];
+        i += 1;
+    }
+    out
+}
 
 /// A rectangular grid of object ids, row-major (`index = y * width + x`), y growing upwards.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
