@@ -486,6 +486,20 @@ fn message(e: &ConfigError) -> String {
     format!("{}: {}", json_path(e.field), e.problem)
 }
 
+/// The manifest hash of the imported Procgen assets when `art` is `Art::Procgen` (loading and
+/// checking them once per process), `None` for `Art::Hra`.
+///
+/// # Errors
+/// An [`InputError`] naming `hra env assets procgen` when they are missing or damaged.
+pub fn art_assets(art: Art) -> Result<Option<String>> {
+    match art {
+        Art::Hra => Ok(None),
+        Art::Procgen => hra_envs::procgen::assets::ProcgenAssets::shared()
+            .map(|a| Some(a.manifest_hash().to_string()))
+            .map_err(|e| InputError::new(format!("env.art = \"procgen\": {e}"))),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -645,19 +659,5 @@ mod tests {
                 .to_string()
                 .contains("not a section")
         );
-    }
-}
-
-/// The manifest hash of the imported Procgen assets when `art` is `Art::Procgen` (loading and
-/// checking them once per process), `None` for `Art::Hra`.
-///
-/// # Errors
-/// An [`InputError`] naming `hra env assets procgen` when they are missing or damaged.
-pub fn art_assets(art: Art) -> Result<Option<String>> {
-    match art {
-        Art::Hra => Ok(None),
-        Art::Procgen => hra_envs::procgen::assets::ProcgenAssets::shared()
-            .map(|a| Some(a.manifest_hash().to_string()))
-            .map_err(|e| InputError::new(format!("env.art = \"procgen\": {e}"))),
     }
 }
