@@ -245,15 +245,13 @@ impl GameLogic for Climber {
     /// or walking (two sprites alternating every 5 steps); enemy barriers invisible.
     fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
         if kind == PLAYER {
-            let a = &eng.entities[AGENT];
             if !self.has_support {
-                PLAYER_JUMP
-            } else if f64::from(a.vx.abs()) < 0.01 && eng.action_vx == 0.0 && self.has_support {
-                PLAYER
-            } else if eng.cur_time / 5 % 2 == 0 || !self.has_support {
-                PLAYER_RIGHT1
-            } else {
-                PLAYER_RIGHT2
+                return PLAYER_JUMP;
+            }
+            match eng.agent_walk_frame(self.has_support) {
+                None => PLAYER,
+                Some(true) => PLAYER_RIGHT1,
+                Some(false) => PLAYER_RIGHT2,
             }
         } else if kind == ENEMY_BARRIER {
             -1

@@ -792,6 +792,19 @@ impl Engine {
         &mut self.entities[AGENT]
     }
 
+    /// The platformers' walk cycle (`image_for_type` of coinrun, climber, jumper and ninja):
+    /// `None` while the agent stands still on support (`|vx| < .01` in double, no horizontal
+    /// action), else whether the first of its two walking sprites shows (steps 0–4 of every 10,
+    /// and always in the air).
+    pub(crate) fn agent_walk_frame(&self, has_support: bool) -> Option<bool> {
+        let a = &self.entities[AGENT];
+        if f64::from(a.vx.abs()) < 0.01 && self.action_vx == 0.0 && has_support {
+            None
+        } else {
+            Some(self.cur_time / 5 % 2 == 0 || !has_support)
+        }
+    }
+
     /// The grid ids under the agent's feet: at its two bottom corners drawn 0.01 in from its
     /// sides, 0.01 below it (the support test of the platformers coinrun, climber, jumper and
     /// ninja; the C++ mixes the `float` position with `double` literals, so it is computed in

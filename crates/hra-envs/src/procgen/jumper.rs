@@ -295,16 +295,12 @@ impl GameLogic for Jumper {
     /// alternating every 5 steps, the first in the air).
     fn image_for_type(&self, eng: &Engine, kind: i32) -> i32 {
         if kind == PLAYER {
-            let a = &eng.entities[AGENT];
-            let walk1 = eng.cur_time / 5 % 2 == 0 || !self.has_support;
-            return if f64::from(a.vx.abs()) < 0.01 && eng.action_vx == 0.0 && self.has_support {
-                PLAYER
-            } else if self.facing_right {
-                if walk1 { PLAYER_RIGHT1 } else { PLAYER_RIGHT2 }
-            } else if walk1 {
-                PLAYER_LEFT1
-            } else {
-                PLAYER_LEFT2
+            return match (eng.agent_walk_frame(self.has_support), self.facing_right) {
+                (None, _) => PLAYER,
+                (Some(true), true) => PLAYER_RIGHT1,
+                (Some(false), true) => PLAYER_RIGHT2,
+                (Some(true), false) => PLAYER_LEFT1,
+                (Some(false), false) => PLAYER_LEFT2,
             };
         }
         kind.abs()
