@@ -95,6 +95,49 @@ fn a_wrong_wheel_leaves_no_cache() {
     std::fs::write(&wheel, b"PK\x03\x04 not procgen").unwrap();
     let e = assets::import_wheel(&wheel, &root).unwrap_err();
     assert!(matches!(e, AssetError::WrongWheel { .. }), "{e}");
+    assert_eq!(
+        std::fs::read_dir(&root).unwrap().count(),
+        1,
+        "only the wheel given is there"
+    );
     assert!(!assets::assets_dir(&root).exists());
+    let _ = std::fs::remove_dir_all(&root);
+}
+
+/// An import replaces what an earlier one left: a partial directory of an import killed
+/// half-way and an older (here: damaged) cache. Needs the pinned wheel where
+/// `hra env assets procgen` downloads it (`<cache>/downloads/`); CI fetches it first.
+#[test]
+fn an_import_replaces_leftovers_and_an_old_cache() {
+    let wheel = match assets::cache_root() {
+        Ok(r) => r.join("downloads").join(assets::WHEEL_FILE),
+        Err(e) => panic!("{e}"),
+    };
+    if !wheel.exists() {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "CI must fetch the wheel first (`just procgen-assets`): no {}",
+            wheel.display()
+        );
+        eprintln!("skipped: no {}", wheel.display());
+        return;
+    }
+    let root = std::env::temp_dir().join(format!("hra-assets-{}-reimport", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    let partial = root.join(".procgen-0.10.7.partial-1");
+    std::fs::create_dir_all(partial.join("assets")).unwrap();
+    let old = assets::assets_dir(&root);
+    std::fs::create_dir_all(&old).unwrap();
+    std::fs::write(old.join("manifest.json"), b"{}").unwrap();
+    assert!(ProcgenAssets::load(&root).is_err());
+    let manifest = assets::import_wheel(&wheel, &root).unwrap();
+    assert_eq!(manifest.files.len(), assets::ASSET_COUNT);
+    assert!(!partial.exists());
+    let names: Vec<_> = std::fs::read_dir(&root)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["procgen-0.10.7".to_string()]);
+    ProcgenAssets::load(&root).expect("the new import loads");
     let _ = std::fs::remove_dir_all(&root);
 }

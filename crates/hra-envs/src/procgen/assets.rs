@@ -152,13 +152,18 @@ pub fn import_wheel(wheel: &Path, root: &Path) -> Result<Manifest, AssetError> {
         zip::ZipArchive::new(std::io::Cursor::new(bytes)).map_err(|e| bad(e.to_string()))?;
     std::fs::create_dir_all(root).map_err(io_err(root))?;
     let dest = assets_dir(root);
+    // what an import killed half-way left behind (a partial or an old directory) goes first
+    let stale = format!(".procgen-{PROCGEN_VERSION}.");
+    for entry in std::fs::read_dir(root).map_err(io_err(root))?.flatten() {
+        if entry.file_name().to_string_lossy().starts_with(&stale) {
+            let path = entry.path();
+            std::fs::remove_dir_all(&path).map_err(io_err(&path))?;
+        }
+    }
     let tmp = root.join(format!(
         ".procgen-{PROCGEN_VERSION}.partial-{}",
         std::process::id()
     ));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(io_err(&tmp))?;
-    }
     let result = (|| {
         let mut files = BTreeMap::new();
         for i in 0..zip.len() {
