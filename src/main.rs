@@ -38,7 +38,8 @@ enum Command {
     Advantages(commands::advantages::Args),
     /// Train PPO with horizon-regularized advantage from a run config; writes a run directory.
     Train(commands::train::Args),
-    /// Environment tools: replay oracle traces, benchmark steps/s, show a level.
+    /// Environment tools: replay oracle traces, benchmark steps/s, show a level or its picture,
+    /// frames of a trace, import procgen's assets, episode statistics.
     Env(commands::env::Args),
     /// Draw learning curves of one or more runs (PNG or SVG).
     Plot(commands::plot::Args),

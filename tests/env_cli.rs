@@ -504,5 +504,22 @@ fn procgen_art_needs_the_import_and_the_pinned_wheel() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("SHA-256") && err.contains("--wheel"), "{err}");
     assert!(!cache.join("procgen-0.10.7").exists());
+    let missing = cache.join("nowhere.whl");
+    let o = hra_with_cache(
+        &cache,
+        &[
+            "env",
+            "assets",
+            "procgen",
+            "--wheel",
+            missing.to_str().unwrap(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--wheel") && err.contains("cannot read"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&cache);
 }

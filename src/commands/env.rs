@@ -1,4 +1,5 @@
-//! `hra env`: environment tools (`replay` oracle traces, `bench` throughput, `show` a level).
+//! `hra env`: environment tools (`replay` oracle traces, `bench` throughput, `show` a level or
+//! its picture, `frames` of a procgen trace, `assets` import of procgen's pictures, `stats`).
 //!
 //! Each tool is one variant of [`EnvCommand`] with its own `Args` struct and function; adding a
 //! tool is a variant plus a match arm in [`run`].

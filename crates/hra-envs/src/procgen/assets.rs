@@ -79,6 +79,11 @@ pub enum AssetError {
     /// A PNG that does not decode.
     #[error("{0}: not a PNG procgen could load ({1}): run `{IMPORT_COMMAND}` to re-import")]
     BadPng(PathBuf, String),
+    /// The wheel given cannot be read.
+    #[error(
+        "--wheel {0}: cannot read it ({1}): pass the downloaded {WHEEL_FILE}, or leave --wheel out to fetch it with pip"
+    )]
+    NoWheel(PathBuf, String),
     /// pip could not fetch the wheel.
     #[error("could not fetch {WHEEL_FILE} with pip ({0}): download it and pass it with --wheel")]
     Fetch(String),
@@ -139,7 +144,8 @@ fn sha256_hex(bytes: &[u8]) -> String {
 /// there); returns the manifest. Nothing is left half-extracted: the files go into a temporary
 /// directory that is renamed into place at the end.
 pub fn import_wheel(wheel: &Path, root: &Path) -> Result<Manifest, AssetError> {
-    let bytes = std::fs::read(wheel).map_err(io_err(wheel))?;
+    let bytes = std::fs::read(wheel)
+        .map_err(|e| AssetError::NoWheel(wheel.to_path_buf(), e.to_string()))?;
     let found = sha256_hex(&bytes);
     if found != WHEEL_SHA256 {
         return Err(AssetError::WrongWheel {
