@@ -486,40 +486,29 @@ fn procgen_art_needs_the_import_and_the_pinned_wheel() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert_eq!(png_size(&png), (128, 128));
-    // a wrong wheel
+    // a wrong wheel, and one that is not there: one line naming --wheel, exit 2, no cache
     let fake =
         cache.join("procgen-0.10.7-cp310-cp310-manylinux_2_17_x86_64.manylinux2014_x86_64.whl");
     std::fs::write(&fake, b"not a wheel").unwrap();
-    let o = hra_with_cache(
-        &cache,
-        &[
-            "env",
-            "assets",
-            "procgen",
-            "--wheel",
-            fake.to_str().unwrap(),
-        ],
-    );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("SHA-256") && err.contains("--wheel"), "{err}");
-    assert!(!cache.join("procgen-0.10.7").exists());
-    let missing = cache.join("nowhere.whl");
-    let o = hra_with_cache(
-        &cache,
-        &[
-            "env",
-            "assets",
-            "procgen",
-            "--wheel",
-            missing.to_str().unwrap(),
-        ],
-    );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(
-        err.contains("--wheel") && err.contains("cannot read"),
-        "{err}"
-    );
+    for (wheel, needle) in [
+        (fake, "SHA-256"),
+        (cache.join("nowhere.whl"), "cannot read"),
+    ] {
+        let o = hra_with_cache(
+            &cache,
+            &[
+                "env",
+                "assets",
+                "procgen",
+                "--wheel",
+                wheel.to_str().unwrap(),
+            ],
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle) && err.contains("--wheel"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(!cache.join("procgen-0.10.7").exists());
+    }
     let _ = std::fs::remove_dir_all(&cache);
 }
