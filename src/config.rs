@@ -432,13 +432,9 @@ impl ResolvedRun {
     /// The record written as the run directory's `config.json`; `procgen_assets` is
     /// [`ResolvedRun::procgen_assets`]'s hash.
     pub fn record_with(&self, procgen_assets: Option<String>) -> RunRecord {
-        RunRecord {
-            resolved: ResolvedFacts {
-                procgen_assets,
-                ..self.record().resolved
-            },
-            ..self.record()
-        }
+        let mut record = self.record();
+        record.resolved.procgen_assets = procgen_assets;
+        record
     }
 
     /// The record written as the run directory's `config.json`, without the assets' hash.

@@ -414,11 +414,11 @@ fn frames(args: FramesArgs) -> anyhow::Result<ExitCode> {
         return Err(InputError::new("--scale takes 1..=64, e.g. --scale 4"));
     }
     let art = Art::parse(&args.art).map_err(|e| InputError::new(format!("--art: {e}")))?;
-    let assets = match art {
-        Art::Procgen => Some(
+    let renderer = match art {
+        Art::Procgen => Some(procgen::render::ProcgenRenderer::new(
             procgen::assets::ProcgenAssets::shared()
                 .map_err(|e| InputError::new(format!("--art procgen: {e}")))?,
-        ),
+        )),
         Art::Hra => None,
     };
     let options = trace
@@ -434,8 +434,8 @@ fn frames(args: FramesArgs) -> anyhow::Result<ExitCode> {
             game.act(trace.steps[t].a);
             t += 1;
         }
-        let pixels = match &assets {
-            Some(a) => procgen::render::render_procgen(&game, a, size),
+        let pixels = match &renderer {
+            Some(r) => r.draw(&game, size),
             None => procgen::render::render(&game, size),
         };
         shots.push(RgbImage {

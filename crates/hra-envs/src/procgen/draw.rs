@@ -422,21 +422,19 @@ pub(crate) fn draw_image<L: GameLogic + ?Sized>(
             }
         })
     };
+    // the C++ asserts `theme < MAX_IMAGE_THEMES`, so every drawable image has a slot
     let sprites: &SpriteCache = f.sprites;
-    let cached;
-    let img: &Image = match sprites.slot(img_type, theme, is_reflected) {
-        Some(slot) => match slot.get() {
-            Some(img) => img,
-            None => match lookup() {
-                Some(img) => slot.get_or_init(|| img),
-                None => return,
-            },
-        },
+    let Some(slot) = sprites.slot(img_type, theme, is_reflected) else {
+        debug_assert!(
+            false,
+            "image {img_type} theme {theme} is past procgen's limits"
+        );
+        return;
+    };
+    let img: &Image = match slot.get() {
+        Some(img) => img,
         None => match lookup() {
-            Some(img) => {
-                cached = img;
-                &cached
-            }
+            Some(img) => slot.get_or_init(|| img),
             None => return,
         },
     };

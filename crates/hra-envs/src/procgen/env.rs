@@ -231,11 +231,6 @@ impl ProcgenEnv {
         self
     }
 
-    /// The imported assets this env draws with (`None`: hra's own art).
-    pub fn procgen_assets(&self) -> Option<&Arc<ProcgenAssets>> {
-        self.procgen_art.as_deref().map(ProcgenRenderer::assets)
-    }
-
     /// The game state (grid, entities, level seed, step count).
     pub fn game(&self) -> &ProcgenGame {
         &self.game

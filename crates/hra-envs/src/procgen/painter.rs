@@ -310,12 +310,11 @@ impl<'a> Painter<'a> {
         }
     }
 
-    fn blend_for(&self, img: &Image, opaque: bool) -> Option<Blend> {
+    fn blend_for(&self, opaque: bool) -> Option<Blend> {
         let op = self.int_opacity();
         if op == 0 {
             return None;
         }
-        let _ = img;
         Some(match (opaque, op >= 256) {
             (true, true) => Blend::Copy,
             (false, true) => Blend::SourceOver,
@@ -330,7 +329,7 @@ impl<'a> Painter<'a> {
         if target.w == 0.0 || target.h == 0.0 {
             return;
         }
-        let Some(blend) = self.blend_for(img, opaque) else {
+        let Some(blend) = self.blend_for(opaque) else {
             return;
         };
         let t = self.state.transform;

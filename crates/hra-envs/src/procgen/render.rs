@@ -166,11 +166,6 @@ impl ProcgenRenderer {
         }
     }
 
-    /// The assets it draws with.
-    pub fn assets(&self) -> &Arc<ProcgenAssets> {
-        &self.assets
-    }
-
     /// `game` drawn `size × size` as RGB bytes into `out`.
     pub fn draw_into(&self, game: &ProcgenGame, size: usize, out: &mut [u8]) {
         self.draw_with(game, size, out, Some(&self.layer));
@@ -216,11 +211,6 @@ impl ProcgenRenderer {
         self.draw_into(game, size, &mut out);
         out
     }
-}
-
-/// `game` drawn as procgen draws it, `size × size` RGB bytes (a one-off [`ProcgenRenderer`]).
-pub fn render_procgen(game: &ProcgenGame, assets: &Arc<ProcgenAssets>, size: usize) -> Vec<u8> {
-    ProcgenRenderer::new(Arc::clone(assets)).draw(game, size)
 }
 
 /// The pixels `lo..hi` whose centres lie in `[a, a + len)`, clipped to `0..size`.
