@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 mod support;
-use support::{deterministic_columns, output_text, scratch_dir};
+use support::{deterministic_columns, output_text, procgen_assets_or_skip, scratch_dir};
 
 /// One golden run: the config, `--set` overrides, and the `--set` of a resume that extends it.
 struct Case {
@@ -111,21 +111,6 @@ fn cpu_class() -> &'static str {
     "other"
 }
 
-/// Whether procgen's assets are imported; CI imports them first, so there their absence fails.
-fn procgen_assets_imported() -> bool {
-    match hra_envs::procgen::assets::ProcgenAssets::shared() {
-        Ok(_) => true,
-        Err(e) => {
-            assert!(
-                std::env::var("CI").as_deref() != Ok("true"),
-                "CI must import procgen's assets first (`just procgen-assets`): {e}"
-            );
-            eprintln!("golden case procgen-art skipped: {e}");
-            false
-        }
-    }
-}
-
 /// summary.json without its wall-clock fields, pretty-printed.
 fn summary_without_timing(text: &str) -> String {
     let mut v: serde_json::Value = serde_json::from_str(text).expect("summary.json is JSON");
@@ -192,7 +177,7 @@ fn tiny_runs_reproduce_their_recorded_outputs() {
             cpu_class()
         );
     }
-    let assets = procgen_assets_imported();
+    let assets = procgen_assets_or_skip("golden case procgen-art");
 
     let work = scratch_dir("golden", "runs");
     let mut produced: Vec<(String, String)> = Vec::new();

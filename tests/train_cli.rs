@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod support;
-use support::deterministic_columns;
+use support::{deterministic_columns, procgen_assets_or_skip};
 
 fn hra() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hra"))
@@ -616,22 +616,6 @@ fn trainer_default_is_the_minigrid_multiroom_config() {
         episode_window: cfg["log"]["episode_window"].as_u64().expect("window") as usize,
     };
     assert_eq!(from_file, hra_ppo::TrainerConfig::default());
-}
-
-/// Whether procgen's assets are imported (`hra env assets procgen`); CI imports them first, so
-/// there their absence fails the test instead of skipping it.
-fn procgen_assets_or_skip(test: &str) -> bool {
-    match hra_envs::procgen::assets::ProcgenAssets::shared() {
-        Ok(_) => true,
-        Err(e) => {
-            assert!(
-                std::env::var("CI").as_deref() != Ok("true"),
-                "{test}: CI must import procgen's assets first (`just procgen-assets`): {e}"
-            );
-            eprintln!("{test} skipped: {e}");
-            false
-        }
-    }
 }
 
 /// A tiny Procgen config trains on procgen's real pictures, and the run records the art and the

@@ -41,3 +41,19 @@ pub fn deterministic_columns(csv: &str) -> Vec<String> {
         })
         .collect()
 }
+
+/// Whether procgen's assets are imported (`hra env assets procgen`); CI imports them first, so
+/// there their absence fails the test instead of skipping it.
+pub fn procgen_assets_or_skip(test: &str) -> bool {
+    match hra_envs::procgen::assets::ProcgenAssets::shared() {
+        Ok(_) => true,
+        Err(e) => {
+            assert!(
+                std::env::var("CI").as_deref() != Ok("true"),
+                "{test}: CI must import procgen's assets first (`just procgen-assets`): {e}"
+            );
+            eprintln!("{test} skipped: {e}");
+            false
+        }
+    }
+}
