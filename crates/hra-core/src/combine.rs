@@ -10,12 +10,24 @@
 //! | [`Combiner::Hyperbolic`] | Riemann weights over abscissae `x_h` | HRA-Hyp |
 //! | [`Combiner::Largest`] | one-hot on the largest γ | multi-horizon auxiliary ablation |
 //! | [`Combiner::Single`] | one-hot on head `i` | single-γ PPO / sweeps |
+//!
+//! [`AdvantageMode`] is the same choice by the names a run config uses (`ppo`, `hra-avg`,
+//! `hra-hyp`, `multi-horizon-aux`); [`AdvantageMode::combiner`] is the one map from those names
+//! onto a [`Combiner`]. With the `serde` feature, the mode, [`Hyperbolic`], [`GammaReading`] and
+//! [`RiemannRule`] read and write their config form (kebab-case names, every field required,
+//! unknown fields refused).
 
 use crate::CoreError;
 use crate::heads::{FedusSpacing, HeadGammas, check_unit_interval_ascending};
 
-/// What the configured γ list means for HRA-Hyp (algorithms.md §4.3).
+/// What the configured γ list means for HRA-Hyp (algorithms.md §4.3); serde form
+/// `"head-discounts"` or `"abscissae"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum GammaReading {
     /// Reading B (default): the list holds the heads' discounts `γ_i`; the Riemann abscissae are
     /// `x_i = γ_i^(1/k)`.
@@ -25,8 +37,14 @@ pub enum GammaReading {
     Abscissae,
 }
 
-/// Which Riemann sum approximates `∫_0^1 A^(x^k) dx` (algorithms.md §4.2).
+/// Which Riemann sum approximates `∫_0^1 A^(x^k) dx` (algorithms.md §4.2); serde form
+/// `"lower"` or `"upper"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum RiemannRule {
     /// Lower sum (Fedus' default): `w_i = x_{i+1} − x_i` with `x_{n+1} := 1`.
     #[default]
@@ -35,8 +53,14 @@ pub enum RiemannRule {
     Upper,
 }
 
-/// Parameters of HRA-Hyp.
+/// Parameters of HRA-Hyp; a run config's `advantage.hyp` section (serde form
+/// `{"k", "gammas_are", "riemann", "normalize"}`, every field required).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct Hyperbolic {
     /// Hyperbolic exponent k > 0 of `1 / (1 + k t)` (paper: 0.1 for PPO, 0.025 for APDAC).
     pub k: f64,
@@ -61,6 +85,14 @@ impl Hyperbolic {
     }
 }
 
+impl Default for Hyperbolic {
+    /// The paper's PPO setting under reading B: k = 0.1, lower Riemann sum, raw weights
+    /// (algorithms.md §4.4).
+    fn default() -> Self {
+        Self::new(0.1)
+    }
+}
+
 /// How the per-head advantages are combined.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Combiner {
@@ -72,6 +104,89 @@ pub enum Combiner {
     Largest,
     /// Head `i` only.
     Single(usize),
+}
+
+/// Which advantage the policy sees, by the paper's names (algorithms.md §4.4): a run config's
+/// `advantage.mode`. [`AdvantageMode::combiner`] maps it onto a [`Combiner`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
+pub enum AdvantageMode {
+    /// Plain PPO: one head, one γ.
+    Ppo,
+    /// HRA-Avg: mean of the heads' GAE advantages.
+    HraAvg,
+    /// HRA-Hyp: Riemann-sum hyperbolic combination.
+    HraHyp,
+    /// Multi-horizon auxiliary ablation: every head trains, the largest γ's advantage is used.
+    MultiHorizonAux,
+}
+
+impl AdvantageMode {
+    /// Every mode, in declaration order.
+    pub const ALL: [Self; 4] = [Self::Ppo, Self::HraAvg, Self::HraHyp, Self::MultiHorizonAux];
+
+    /// The mode's name as configs, run records, labels and the serde form spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ppo => "ppo",
+            Self::HraAvg => "hra-avg",
+            Self::HraHyp => "hra-hyp",
+            Self::MultiHorizonAux => "multi-horizon-aux",
+        }
+    }
+
+    /// The mode named `name` (as [`AdvantageMode::name`] spells it), if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The combiner of this mode; `hyp` is read by [`AdvantageMode::HraHyp`] only. Plain PPO
+    /// uses head 0 (its one head).
+    pub fn combiner(self, hyp: Hyperbolic) -> Combiner {
+        match self {
+            Self::Ppo => Combiner::Single(0),
+            Self::HraAvg => Combiner::Mean,
+            Self::HraHyp => Combiner::Hyperbolic(hyp),
+            Self::MultiHorizonAux => Combiner::Largest,
+        }
+    }
+}
+
+impl std::fmt::Display for AdvantageMode {
+    /// [`AdvantageMode::name`].
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl GammaReading {
+    /// The reading's name as configs and the serde form spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::HeadDiscounts => "head-discounts",
+            Self::Abscissae => "abscissae",
+        }
+    }
+
+    /// The reading named `name` (as [`GammaReading::name`] spells it), if any.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Self::HeadDiscounts, Self::Abscissae]
+            .into_iter()
+            .find(|r| r.name() == name)
+    }
+
+    /// algorithms.md §4.3's letter for the reading: `"A"` (abscissae) or `"B"` (head discounts),
+    /// as report and plot labels show it (`hra-hyp-A`).
+    pub fn letter(self) -> &'static str {
+        match self {
+            Self::Abscissae => "A",
+            Self::HeadDiscounts => "B",
+        }
+    }
 }
 
 /// Head discounts and combiner weights, resolved once from a configured γ list.
@@ -249,6 +364,61 @@ mod tests {
             resolve(&[0.9], &hyp),
             Err(CoreError::ExponentOutOfRange(0.0))
         );
+    }
+
+    #[test]
+    fn modes_map_onto_combiners_and_names_round_trip() {
+        let hyp = Hyperbolic::new(0.25);
+        let combiners = AdvantageMode::ALL.map(|m| m.combiner(hyp));
+        assert_eq!(
+            combiners,
+            [
+                Combiner::Single(0),
+                Combiner::Mean,
+                Combiner::Hyperbolic(hyp),
+                Combiner::Largest
+            ]
+        );
+        for mode in AdvantageMode::ALL {
+            assert_eq!(AdvantageMode::from_name(mode.name()), Some(mode));
+            assert_eq!(mode.to_string(), mode.name());
+        }
+        assert_eq!(AdvantageMode::from_name("hra-hy"), None);
+        for reading in [GammaReading::HeadDiscounts, GammaReading::Abscissae] {
+            assert_eq!(GammaReading::from_name(reading.name()), Some(reading));
+        }
+        assert_eq!(GammaReading::Abscissae.letter(), "A");
+        assert_eq!(Hyperbolic::default(), Hyperbolic::new(0.1));
+    }
+
+    /// The serde form is the names of [`AdvantageMode::name`] and [`GammaReading::name`], so
+    /// the hand-written names and the derived ones cannot drift apart.
+    #[cfg(feature = "serde")]
+    #[test]
+    fn serde_names_are_the_names() {
+        for mode in AdvantageMode::ALL {
+            assert_eq!(serde_json::to_value(mode).unwrap(), mode.name());
+        }
+        for reading in [GammaReading::HeadDiscounts, GammaReading::Abscissae] {
+            assert_eq!(serde_json::to_value(reading).unwrap(), reading.name());
+        }
+        assert_eq!(
+            serde_json::to_string(&Hyperbolic::default()).unwrap(),
+            r#"{"k":0.1,"gammas_are":"head-discounts","riemann":"lower","normalize":false}"#
+        );
+        let bad = serde_json::from_str::<AdvantageMode>(r#""hra-hy""#)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            bad.contains("`ppo`, `hra-avg`, `hra-hyp`, `multi-horizon-aux`"),
+            "{bad}"
+        );
+        let unknown = serde_json::from_str::<Hyperbolic>(
+            r#"{"k":0.1,"gammas_are":"abscissae","riemann":"upper","normalize":true,"x":1}"#,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(unknown.contains("unknown field `x`"), "{unknown}");
     }
 
     #[test]

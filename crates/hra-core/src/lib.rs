@@ -26,6 +26,7 @@
 //! | [`normalize`] | advantage standardisation, the VecNormalize-style return scaler |
 //! | [`stats`] | explained variance |
 //! | [`sample_stats`] | percentiles, interquartile mean, bootstrap interval, histogram (evaluation reports) |
+//! | `cases` (feature `serde`) | the JSON case schema of `hra advantages`: parse, check by field, compute |
 //! | [`aggregate_metrics`] | rliable's aggregates over runs × tasks: mean, median, IQM, optimality gap, probability of improvement, performance profiles, stratified-bootstrap intervals |
 //!
 //! Equations, edge cases and test vectors: `docs/algorithms.md` §4–§6 (in the repository); symbols:
@@ -72,6 +73,8 @@
 #![deny(missing_docs)]
 
 pub mod aggregate_metrics;
+#[cfg(feature = "serde")]
+pub mod cases;
 pub mod combine;
 mod error;
 pub mod gae;
@@ -80,7 +83,7 @@ pub mod normalize;
 pub mod sample_stats;
 pub mod stats;
 
-pub use combine::{Combiner, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};
+pub use combine::{AdvantageMode, Combiner, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};
 pub use error::CoreError;
 pub use gae::{GaeInputs, gae, multi_head_gae};
 pub use heads::HeadGammas;

@@ -1,6 +1,7 @@
 //! Every case of `tests/data/advantage-cases.json` (provenance in `tests/data/README.md`) through the library:
 //! advantages, returns, combined advantage, weights and head discounts within
-//! 1e-5 relative / 1e-6 absolute (f32 kernels against the f64 oracle).
+//! 1e-5 relative / 1e-6 absolute (f32 kernels against the f64 oracle); with the `serde` feature,
+//! also through the case parser of `hra_core::cases` (what `hra advantages` runs).
 
 use hra_core::combine::{Combiner, GammaReading, Hyperbolic, RiemannRule, combine, resolve};
 use hra_core::gae::{GaeInputs, multi_head_gae};
@@ -122,5 +123,40 @@ fn every_fixture_case_matches() {
             &widen(&comb),
             &floats(&expected["combined"]),
         );
+    }
+}
+
+#[cfg(feature = "serde")]
+#[test]
+fn every_fixture_case_through_the_case_parser() {
+    use hra_core::cases::{Input, Output, compute_json, parse};
+    let text = std::fs::read_to_string(FIXTURE).expect("fixture");
+    let input = parse(&text).expect("the fixture parses");
+    let Input::Batch(cases) = &input else {
+        panic!("the fixture is a batch");
+    };
+    let output = input.compute().expect("every case computes");
+    let printed = compute_json(&text).expect("computes");
+    assert_eq!(printed, serde_json::to_string(&output).expect("serialises"));
+    let out: Value = serde_json::from_str(&printed).expect("JSON");
+    let Output::Batch { results } = output else {
+        panic!("a batch answers a batch");
+    };
+    let doc: Value = serde_json::from_str(&text).expect("fixture is JSON");
+    let fixture = doc["cases"].as_array().expect("cases");
+    let printed = out["results"].as_array().expect("results");
+    assert_eq!((cases.len(), results.len()), (fixture.len(), printed.len()));
+    for ((case, parsed), result) in fixture.iter().zip(cases).zip(printed) {
+        let name = case["name"].as_str().expect("named");
+        assert_eq!(parsed.name(), Some(name));
+        let result = result.as_object().expect("one object per case");
+        assert_eq!(result.len(), 6, "{name}: name and five outputs");
+        for (key, actual) in result {
+            if key == "name" {
+                assert_eq!(actual, &case["name"]);
+            } else {
+                assert_all_close(name, key, &floats(actual), &floats(&case["expected"][key]));
+            }
+        }
     }
 }

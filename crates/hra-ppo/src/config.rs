@@ -3,8 +3,12 @@
 //! Checking happens once, in [`crate::TrainerConfig::resolve`]; a [`ConfigError`] names the
 //! field by type ([`TrainerField`]) and says the fix. Front ends map the field to their own
 //! spelling (the `hra` binary: its JSON paths).
+//!
+//! The `advantage` section speaks hra-core's vocabulary: its mode is [`AdvantageMode`] and its
+//! `hyp` is [`Hyperbolic`], by their serde forms (hra-core's `serde` feature), so the names a
+//! config uses and the map onto a [`Combiner`] have one owner, [`AdvantageMode`].
 
-use hra_core::{Combiner, CoreError, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};
+use hra_core::{AdvantageMode, Combiner, CoreError, Hyperbolic, ResolvedHeads};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -233,7 +237,7 @@ impl PpoField {
 pub enum AdvantageField {
     /// [`AdvantageConfig::gammas`].
     Gammas,
-    /// [`HypConfig::k`] (under [`AdvantageConfig::hyp`]).
+    /// [`Hyperbolic::k`] (under [`AdvantageConfig::hyp`]).
     HypK,
 }
 
@@ -308,71 +312,13 @@ impl From<hra_nets::NetError> for ConfigError {
     }
 }
 
-/// Which advantage the policy sees (issue "Advantage modes"; algorithms.md §4.4).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum AdvantageMode {
-    /// Plain PPO: one head, one γ.
-    Ppo,
-    /// HRA-Avg: mean of the heads' GAE advantages.
-    HraAvg,
-    /// HRA-Hyp: Riemann-sum hyperbolic combination.
-    HraHyp,
-    /// Multi-horizon auxiliary ablation: every head trains, the largest γ's advantage is used.
-    MultiHorizonAux,
-}
+/// The `advantage.hyp` section (HRA-Hyp's options): hra-core's [`Hyperbolic`] itself, read and
+/// written by its serde form (`k`, `gammas_are`, `riemann`, `normalize`); its default is the
+/// paper's PPO setting under reading B (k = 0.1, lower Riemann sum, raw weights, §4.4).
+pub type HypConfig = Hyperbolic;
 
-/// The serde form of hra-core's [`GammaReading`] (hra-core has no dependencies):
-/// `"head-discounts"` or `"abscissae"`. Use as `#[serde(with = "GammaReadingDef")]`.
-#[derive(Serialize, Deserialize)]
-#[serde(remote = "GammaReading", rename_all = "kebab-case")]
-pub enum GammaReadingDef {
-    /// Reading B.
-    HeadDiscounts,
-    /// Reading A.
-    Abscissae,
-}
-
-/// The serde form of hra-core's [`RiemannRule`]: `"lower"` or `"upper"`. Use as
-/// `#[serde(with = "RiemannRuleDef")]`.
-#[derive(Serialize, Deserialize)]
-#[serde(remote = "RiemannRule", rename_all = "kebab-case")]
-pub enum RiemannRuleDef {
-    /// Lower sum.
-    Lower,
-    /// Upper sum.
-    Upper,
-}
-
-/// HRA-Hyp options (hra-core `Hyperbolic`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct HypConfig {
-    /// Hyperbolic exponent k (paper: 0.1 for PPO).
-    pub k: f64,
-    /// `"head-discounts"` (reading B, default) or `"abscissae"` (reading A), §4.3.
-    #[serde(with = "GammaReadingDef")]
-    pub gammas_are: GammaReading,
-    /// `"lower"` (Fedus' default) or `"upper"` Riemann sum.
-    #[serde(with = "RiemannRuleDef")]
-    pub riemann: RiemannRule,
-    /// Divide the weights by their sum (off: the paper and Fedus keep the raw sum).
-    pub normalize: bool,
-}
-
-impl Default for HypConfig {
-    /// The paper's PPO setting under reading B: k = 0.1, lower Riemann sum, raw weights (§4.4).
-    fn default() -> Self {
-        Self {
-            k: 0.1,
-            gammas_are: GammaReading::HeadDiscounts,
-            riemann: RiemannRule::Lower,
-            normalize: false,
-        }
-    }
-}
-
-/// The `advantage` section.
+/// The `advantage` section: hra-core's vocabulary ([`AdvantageMode`], [`Hyperbolic`]) with the
+/// configured discounts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AdvantageConfig {
@@ -396,19 +342,9 @@ impl Default for AdvantageConfig {
 }
 
 impl AdvantageConfig {
-    /// The hra-core combiner of this mode.
+    /// The hra-core combiner of this mode ([`AdvantageMode::combiner`]).
     pub fn combiner(&self) -> Combiner {
-        match self.mode {
-            AdvantageMode::Ppo => Combiner::Single(0),
-            AdvantageMode::HraAvg => Combiner::Mean,
-            AdvantageMode::MultiHorizonAux => Combiner::Largest,
-            AdvantageMode::HraHyp => Combiner::Hyperbolic(Hyperbolic {
-                k: self.hyp.k,
-                gammas_are: self.hyp.gammas_are,
-                riemann: self.hyp.riemann,
-                normalize: self.hyp.normalize,
-            }),
-        }
+        self.mode.combiner(self.hyp)
     }
 
     /// Head discounts and weights (hra-core `resolve`).

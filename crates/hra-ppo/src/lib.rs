@@ -18,12 +18,13 @@ pub mod throughput;
 pub mod trainer;
 
 pub use config::{
-    AdvantageConfig, AdvantageField, AdvantageMode, ConfigError, GammaReadingDef, HypConfig,
-    PpoConfig, PpoField, RewardScaling, RiemannRuleDef, TrainerField,
+    AdvantageConfig, AdvantageField, ConfigError, HypConfig, PpoConfig, PpoField, RewardScaling,
+    TrainerField,
 };
 pub use evaluate::{EvalMoment, EvalSpec, evaluate, evaluate_observed};
-/// The types of [`HypConfig`]'s fields, from hra-core.
-pub use hra_core::{GammaReading, RiemannRule};
+/// The advantage vocabulary of [`AdvantageConfig`], from hra-core: the mode, HRA-Hyp's
+/// parameters ([`HypConfig`] is [`Hyperbolic`]) and the types of their fields.
+pub use hra_core::{AdvantageMode, GammaReading, Hyperbolic, RiemannRule};
 pub use trainer::{
     Checkpoint, PhaseTimes, ResolvedTrainer, Rollout, ScalerState, Trainer, TrainerConfig,
     TrainerState, UpdateMetrics, load_policy,
