@@ -101,14 +101,14 @@ pub fn parse(text: &str) -> Result<Input, CaseError> {
         let batch: Batch = from_value(value)?;
         Ok(Input::Batch(batch.cases))
     } else {
-        Ok(Input::One(from_value(value)?))
+        Ok(Input::One(Box::new(from_value(value)?)))
     }
 }
 
 /// What [`parse`] read: one case or a batch.
 pub enum Input {
     /// A single case (errors name its fields without a prefix).
-    One(Case),
+    One(Box<Case>),
     /// `{"cases": [...]}` (errors name `cases[i].field`).
     Batch(Vec<Case>),
 }
