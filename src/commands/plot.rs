@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
+use hra_core::{AdvantageMode, GammaReading};
 use serde_json::Value;
 
 use crate::InputError;
@@ -183,8 +184,9 @@ fn read_identity(path: &Path) -> Result<(String, String, String, u64)> {
     if let Some(letter) = record
         .pointer("/run/advantage/hyp/gammas_are")
         .and_then(Value::as_str)
-        .and_then(super::report_runs::reading_letter)
-        .filter(|_| mode == "hra-hyp")
+        .and_then(GammaReading::from_name)
+        .map(GammaReading::letter)
+        .filter(|_| mode == AdvantageMode::HraHyp.name())
     {
         mode = format!("hra-hyp-{letter}");
     }

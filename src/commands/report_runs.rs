@@ -17,6 +17,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use hra_core::aggregate_metrics::ScoreMatrix;
+use hra_core::{AdvantageMode, GammaReading};
 use serde::Serialize;
 use serde_json::Value;
 
@@ -221,15 +222,15 @@ fn read_run(dir: &Path, label_with: &[String], metric: &str, over: Over) -> Resu
         Over::Training => training_score(dir, metric)?,
     };
     let mut label = format!("{algo}/{mode}");
-    if mode == "hra-hyp" {
+    if mode == AdvantageMode::HraHyp.name() {
         // Which reading of the γ list (docs/algorithms.md §4.3) is part of what was run.
         let gammas_are = string(&["advantage", "hyp", "gammas_are"])?;
-        let reading = reading_letter(&gammas_are).ok_or_else(|| {
+        let reading = GammaReading::from_name(&gammas_are).ok_or_else(|| {
             InputError::new(format!(
                 "{d}/config.json: run.advantage.hyp.gammas_are = {gammas_are:?}; expected \"abscissae\" or \"head-discounts\""
             ))
         })?;
-        label.push_str(&format!("-{reading}"));
+        label.push_str(&format!("-{}", reading.letter()));
     }
     for path in label_with {
         let parts: Vec<&str> = path.split('.').collect();
@@ -296,16 +297,6 @@ fn last_test_score(dir: &Path, metric: &str) -> Result<f64> {
         _ => Err(InputError::new(format!(
             "{p}: row {row}: {metric} = {cell:?} is not a finite number (no test episode finished, or the column is empty for this environment); evaluate with more eval.episodes, or pick another --metric"
         ))),
-    }
-}
-
-/// The letter of an HRA-Hyp γ reading in labels (docs/algorithms.md §4.3, §8.5): `"abscissae"`
-/// is reading A, `"head-discounts"` reading B; `hra report` and `hra plot` both label by it.
-pub(crate) fn reading_letter(gammas_are: &str) -> Option<&'static str> {
-    match gammas_are {
-        "abscissae" => Some("A"),
-        "head-discounts" => Some("B"),
-        _ => None,
     }
 }
 

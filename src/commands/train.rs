@@ -423,10 +423,7 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
             "hra train: {} on {} ({}), {} updates of {} steps, heads γ = {:?}, weights = {:?}, run dir {}",
             cfg.env.id,
             cfg.backend,
-            serde_json::to_value(cfg.advantage.mode)
-                .ok()
-                .and_then(|v| v.as_str().map(String::from))
-                .unwrap_or_default(),
+            cfg.advantage.mode.name(),
             total,
             cfg.ppo.batch_size(),
             heads.head_gammas.as_slice(),

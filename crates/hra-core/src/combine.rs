@@ -179,8 +179,8 @@ impl GammaReading {
             .find(|r| r.name() == name)
     }
 
-    /// algorithms.md §4.3's letter for the reading: `"A"` (abscissae) or `"B"` (head discounts),
-    /// as report and plot labels show it (`hra-hyp-A`).
+    /// The reading's letter (algorithms.md §4.3, §8.5): `"A"` (abscissae) or `"B"` (head
+    /// discounts); `hra report` and `hra plot` label HRA-Hyp runs by it (`hra-hyp-A`).
     pub fn letter(self) -> &'static str {
         match self {
             Self::Abscissae => "A",
