@@ -1,5 +1,6 @@
 //! The crate boundaries of docs/ARCHITECTURE.md, checked with `cargo tree`:
-//! hra-core has no dependency at all; hra-core and hra-envs never see a Burn crate.
+//! hra-core and hra-stats have no dependency at all; hra-core, hra-stats and hra-envs never see a
+//! Burn crate; hra-envs does not need the advantage math (hra-core).
 
 use std::process::Command;
 
@@ -30,23 +31,42 @@ fn normal_dependencies(package: &str) -> Vec<String> {
         .collect()
 }
 
-#[test]
-fn hra_core_has_no_dependencies() {
-    let deps = normal_dependencies("hra-core");
+/// Asserts that `package` depends on nothing (std only).
+fn assert_std_only(package: &str) {
+    let deps = normal_dependencies(package);
     assert_eq!(
         deps,
-        vec!["hra-core".to_string()],
-        "hra-core must stay std-only"
+        vec![package.to_string()],
+        "{package} must stay std-only"
     );
 }
 
 #[test]
+fn hra_core_has_no_dependencies() {
+    assert_std_only("hra-core");
+}
+
+#[test]
+fn hra_stats_has_no_dependencies() {
+    assert_std_only("hra-stats");
+}
+
+#[test]
 fn envs_know_nothing_of_burn() {
-    for package in ["hra-core", "hra-envs"] {
+    for package in ["hra-core", "hra-stats", "hra-envs"] {
         let burn: Vec<String> = normal_dependencies(package)
             .into_iter()
             .filter(|d| d.starts_with("burn"))
             .collect();
         assert!(burn.is_empty(), "{package} depends on {burn:?}");
     }
+}
+
+#[test]
+fn envs_do_not_need_the_advantage_math() {
+    let deps = normal_dependencies("hra-envs");
+    assert!(
+        !deps.iter().any(|d| d == "hra-core"),
+        "hra-envs depends on hra-core: {deps:?}"
+    );
 }

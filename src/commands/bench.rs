@@ -6,9 +6,9 @@
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_core::sample_stats;
 use hra_nets::{Arch, NetConfig};
 use hra_ppo::throughput::{Inference, StepPhases, TrainStep, Workload, time_blocks};
+use hra_stats::sample_stats;
 use serde_json::json;
 
 use crate::InputError;

@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_core::sample_stats::{self, Histogram};
 use hra_envs::{AchievementRates, EpisodeStats, LevelSampler, LevelSplit};
 use hra_ppo::{EvalMoment, EvalSpec};
+use hra_stats::sample_stats::{self, Histogram};
 use serde::Serialize;
 
 use crate::backend::{self, Backend};

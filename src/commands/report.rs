@@ -1,7 +1,7 @@
 //! `hra report --scores FILE.json [--reps N] [--seed S] [--json]`: rliable's aggregate
 //! statistics of several algorithms' scores over runs and tasks — mean, median, IQM and
 //! optimality gap with stratified-bootstrap 95 % intervals, the probability of improvement of
-//! every ordered pair, and performance profiles ([`hra_core::aggregate_metrics`]).
+//! every ordered pair, and performance profiles ([`hra_stats::aggregate_metrics`]).
 //!
 //! Input: `{"tasks": [K names], "scores": {ALGO: [[K scores] per run], …}, "reps": N}` (`reps`
 //! optional; `--reps` overrides it). Output (`--json`): `{aggregates: {ALGO: {mean, median, iqm,
@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
-use hra_core::aggregate_metrics::{
+use hra_stats::aggregate_metrics::{
     self, Aggregates, Estimate, Profile, ScoreMatrix, ScoreMatrixError,
 };
 use serde::de::{Deserializer, MapAccess, Visitor};

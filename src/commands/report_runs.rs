@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_core::aggregate_metrics::ScoreMatrix;
+use hra_stats::aggregate_metrics::ScoreMatrix;
 use serde::Serialize;
 use serde_json::Value;
 

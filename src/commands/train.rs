@@ -10,9 +10,9 @@ use std::process::ExitCode;
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result};
-use hra_core::sample_stats;
 use hra_envs::AchievementRates;
 use hra_ppo::{Checkpoint, PhaseTimes, PpoError, Trainer, UpdateMetrics};
+use hra_stats::sample_stats;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 

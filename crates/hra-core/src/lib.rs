@@ -25,8 +25,6 @@
 //! | [`combine`] | HRA-Avg / HRA-Hyp (readings A and B, lower/upper Riemann) / largest / single |
 //! | [`normalize`] | advantage standardisation, the VecNormalize-style return scaler |
 //! | [`stats`] | explained variance |
-//! | [`sample_stats`] | percentiles, interquartile mean, bootstrap interval, histogram (evaluation reports) |
-//! | [`aggregate_metrics`] | rliable's aggregates over runs × tasks: mean, median, IQM, optimality gap, probability of improvement, performance profiles, stratified-bootstrap intervals |
 //!
 //! Equations, edge cases and test vectors: `docs/algorithms.md` §4–§6 (in the repository); symbols:
 //! `docs/notation.md`.
@@ -71,13 +69,11 @@
 
 #![deny(missing_docs)]
 
-pub mod aggregate_metrics;
 pub mod combine;
 mod error;
 pub mod gae;
 pub mod heads;
 pub mod normalize;
-pub mod sample_stats;
 pub mod stats;
 
 pub use combine::{Combiner, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};

@@ -2,7 +2,7 @@
 //! environment and summarise returns and lengths, and, for environments with achievements
 //! ([`Env::as_achievements`]), success rates and the Crafter score (crafter.md §14).
 
-use hra_core::sample_stats::percentile;
+use hra_stats::sample_stats::percentile;
 use rayon::prelude::*;
 
 use crate::crafter::{Rng, crafter_score};

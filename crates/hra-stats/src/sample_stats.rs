@@ -5,12 +5,14 @@
 //! "Deep RL at the edge of the statistical precipice", the `rliable` package): IQM is
 //! `scipy.stats.trim_mean(x, 0.25)`, percentiles are numpy's default (linear) interpolation.
 
+use crate::rng::SplitMix64;
+
 /// The `q`-th percentile (`0 ≤ q ≤ 100`) of **sorted** values, numpy's default linear
 /// interpolation: with `p = q/100 · (n − 1)`, `x[⌊p⌋] + (x[⌈p⌉] − x[⌊p⌋]) · (p − ⌊p⌋)`.
 /// NaN for an empty slice.
 ///
 /// ```
-/// use hra_core::sample_stats::percentile;
+/// use hra_stats::sample_stats::percentile;
 /// assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 50.0), 2.5);
 /// ```
 pub fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -38,7 +40,7 @@ pub fn std_dev(values: &[f64]) -> f64 {
 /// (`scipy.stats.trim_mean(x, 0.25)`, rliable's IQM). NaN for an empty slice.
 ///
 /// ```
-/// use hra_core::sample_stats::interquartile_mean;
+/// use hra_stats::sample_stats::interquartile_mean;
 /// // n = 8: drop 2 from each end, mean of 3, 4, 5, 6.
 /// assert_eq!(interquartile_mean(&[8.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 100.0]), 4.5);
 /// ```
@@ -58,12 +60,10 @@ pub fn bootstrap_mean_ci95(values: &[f64], reps: usize, seed: u64) -> [f64; 2] {
     if n == 0 || reps == 0 {
         return [f64::NAN; 2];
     }
-    let mut state = seed;
+    let mut rng = SplitMix64(seed);
     let mut means: Vec<f64> = (0..reps)
         .map(|_| {
-            let sum: f64 = (0..n)
-                .map(|_| values[below(&mut state, n as u64) as usize])
-                .sum();
+            let sum: f64 = (0..n).map(|_| values[rng.below(n)]).sum();
             sum / n as f64
         })
         .collect();
@@ -101,26 +101,6 @@ impl Histogram {
             }
         }
         Self { edges, counts }
-    }
-}
-
-/// SplitMix64 step (Steele et al. 2014).
-fn next_u64(state: &mut u64) -> u64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// Uniform in `0..n` (`n > 0`), Lemire's multiply-shift with rejection (no modulo bias).
-fn below(state: &mut u64, n: u64) -> u64 {
-    let threshold = n.wrapping_neg() % n;
-    loop {
-        let m = u128::from(next_u64(state)) * u128::from(n);
-        if (m as u64) >= threshold {
-            return (m >> 64) as u64;
-        }
     }
 }
 
@@ -184,16 +164,5 @@ mod tests {
         assert_eq!(h.edges, [0.0, 2.5, 5.0, 7.5, 10.0]);
         assert_eq!(h.counts, [3, 1, 0, 1]);
         assert!(Histogram::new(&[1.0], 0, 0.0, 1.0).counts.is_empty());
-    }
-
-    #[test]
-    fn below_is_in_range_and_covers_it() {
-        let mut s = 3;
-        let mut seen = [false; 7];
-        for _ in 0..1000 {
-            let v = below(&mut s, 7);
-            seen[v as usize] = true;
-        }
-        assert!(seen.iter().all(|&b| b));
     }
 }

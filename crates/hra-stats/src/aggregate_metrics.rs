@@ -21,6 +21,7 @@
 
 use std::fmt;
 
+use crate::rng::SplitMix64;
 use crate::sample_stats::{interquartile_mean, mean, percentile};
 
 /// Why scores cannot form a [`ScoreMatrix`].
@@ -83,7 +84,7 @@ impl ScoreMatrix {
     /// as the first, every score finite.
     ///
     /// ```
-    /// use hra_core::aggregate_metrics::{ScoreMatrix, ScoreMatrixError};
+    /// use hra_stats::aggregate_metrics::{ScoreMatrix, ScoreMatrixError};
     /// let m = ScoreMatrix::from_rows(&[vec![0.1, 0.2], vec![0.3, 0.4]]).unwrap();
     /// assert_eq!((m.runs(), m.tasks()), (2, 2));
     /// assert!(matches!(
@@ -180,7 +181,7 @@ impl ScoreMatrix {
 /// (rliable's `aggregate_mean`).
 ///
 /// ```
-/// use hra_core::aggregate_metrics::{ScoreMatrix, mean_of_task_means};
+/// use hra_stats::aggregate_metrics::{ScoreMatrix, mean_of_task_means};
 /// let m = ScoreMatrix::from_rows(&[vec![0.0, 1.0], vec![1.0, 1.0]]).unwrap();
 /// assert_eq!(mean_of_task_means(&m), 0.75);
 /// ```
@@ -201,7 +202,7 @@ pub fn median_of_task_means(scores: &ScoreMatrix) -> f64 {
 /// rliable's `aggregate_iqm`).
 ///
 /// ```
-/// use hra_core::aggregate_metrics::{ScoreMatrix, iqm};
+/// use hra_stats::aggregate_metrics::{ScoreMatrix, iqm};
 /// let m = ScoreMatrix::from_rows(&[[9.0], [1.0], [2.0], [3.0]]).unwrap();
 /// assert_eq!(iqm(&m), 2.5); // drops 1 and 9
 /// ```
@@ -220,7 +221,7 @@ pub fn optimality_gap(scores: &ScoreMatrix) -> f64 {
 /// `U / (n_x n_y)` with `U = Σ_i Σ_j ([x_i > y_j] + ½ [x_i = y_j])`. NaN if either is empty.
 ///
 /// ```
-/// use hra_core::aggregate_metrics::mann_whitney_probability;
+/// use hra_stats::aggregate_metrics::mann_whitney_probability;
 /// assert_eq!(mann_whitney_probability(&[1.0, 2.0], &[1.0, 0.0]), 0.875);
 /// ```
 pub fn mann_whitney_probability(x: &[f64], y: &[f64]) -> f64 {
@@ -287,7 +288,7 @@ pub fn default_taus() -> Vec<f64> {
 /// `create_performance_profile` with run scores).
 ///
 /// ```
-/// use hra_core::aggregate_metrics::{ScoreMatrix, performance_profile};
+/// use hra_stats::aggregate_metrics::{ScoreMatrix, performance_profile};
 /// let m = ScoreMatrix::from_rows(&[[0.2, 0.6], [0.5, 1.0]]).unwrap();
 /// assert_eq!(performance_profile(&m, &[0.0, 0.5, 1.0]), [1.0, 0.5, 0.0]);
 /// ```
@@ -333,30 +334,7 @@ pub struct Profile {
     pub ci95_high: Vec<f64>,
 }
 
-/// SplitMix64 (Steele et al. 2014): the resampling stream.
-struct SplitMix64(u64);
-
 impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in `0..n` (`n > 0`), Lemire's multiply-shift with rejection (no modulo bias).
-    fn below(&mut self, n: usize) -> usize {
-        let n = n as u64;
-        let threshold = n.wrapping_neg() % n;
-        loop {
-            let m = u128::from(self.next_u64()) * u128::from(n);
-            if (m as u64) >= threshold {
-                return (m >> 64) as usize;
-            }
-        }
-    }
-
     /// Overwrites `out` (same shape as `src`) with a stratified resample of `src`: for each task
     /// independently, `M` run indices drawn with replacement.
     fn resample_into(&mut self, src: &ScoreMatrix, out: &mut ScoreMatrix) {
