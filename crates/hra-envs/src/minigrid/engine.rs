@@ -1,38 +1,20 @@
-//! The MiniGrid engine (docs/minigrid.md §4, §5): an episode's state, `reset` (a [`Layout`]
-//! generating into it), `set_state` for trace replays, and `step`. The agent's view is in
-//! `view.rs`, the renders in `render.rs` and `ascii.rs`, the level generators in `multiroom.rs`
-//! and `fourrooms.rs`.
+//! The MiniGrid engine (docs/minigrid.md §4, §5): the env, `reset` (a [`Layout`] generating
+//! into its `State`), `set_state` for trace replays, and `step`. The agent's view is
+//! `view.rs`, the RGB renders `render.rs` (the text render is `ascii.rs`), the level generators
+//! `multiroom.rs` and `fourrooms.rs`; this module calls them, they do not know the env.
 
 use std::fmt;
 use std::sync::Arc;
 
 use super::Action;
-use super::grid::Grid;
-use super::level::{Generator, Layout, Room};
-use super::objects::Obj;
-use super::render::Atlas;
+use super::ascii;
+use super::grid::{DIR_TO_VEC, Grid};
+use super::level::{Generator, Layout, Room, State};
+use super::objects::{Color, Obj};
+use super::render::{self, Atlas, TILE};
 use super::rng::NumpyRng;
-use super::view::{TILE, VIEW, VIEW_CELLS};
+use super::view::{VIEW, View, ViewOffsets};
 use crate::{Env, EnvError, EnvSpec, ObsMode, Step};
-
-/// `DIR_TO_VEC` (§4).
-pub(super) const DIR_TO_VEC: [(i32, i32); 4] = [(1, 0), (0, 1), (-1, 0), (0, -1)];
-
-/// The mutable state of one MiniGrid episode (what a [`Layout`] generates into).
-#[derive(Debug, Clone)]
-pub(super) struct State {
-    pub(super) grid: Grid,
-    pub(super) rng: NumpyRng,
-    pub(super) agent_pos: (i32, i32),
-    pub(super) agent_dir: u8,
-    pub(super) carrying: Option<Obj>,
-    pub(super) step_count: u32,
-    pub(super) goal_pos: Option<(i32, i32)>,
-    pub(super) rooms: Vec<Room>,
-    /// Reused scratch room list for generators (no allocation per reset).
-    pub(super) room_scratch: Vec<Room>,
-    pub(super) ended: bool,
-}
 
 /// A MiniGrid environment: a [`Layout`] plus the engine. See the [module docs](super).
 #[derive(Clone)]
@@ -40,8 +22,8 @@ pub struct MiniGrid {
     pub(super) spec: EnvSpec,
     pub(super) layout: Arc<dyn Layout>,
     pub(super) obs_mode: ObsMode,
-    /// Per direction, the packed-code offset of view cell `vy * 7 + vx` from the agent's cell.
-    pub(super) offsets: [[i32; VIEW_CELLS]; 4],
+    /// Where the agent's view cells lie in the grid's packed codes.
+    pub(super) offsets: ViewOffsets,
     pub(super) st: State,
 }
 
@@ -72,15 +54,6 @@ pub(super) fn spec_of(id: &str, layout: &dyn Layout, obs_mode: ObsMode) -> EnvSp
 }
 
 impl MiniGrid {
-    /// The registered env `id` (see [`super::IDS`]), reset to seed 0.
-    pub fn new(id: &str, obs_mode: ObsMode) -> Result<Self, EnvError> {
-        let layout = super::layout(id).ok_or_else(|| EnvError::UnknownEnv {
-            id: id.to_string(),
-            known: crate::registered_ids().join(", "),
-        })?;
-        Self::with_layout(id, layout, obs_mode)
-    }
-
     /// A MiniGrid env with a custom layout, reset to seed 0.
     pub fn with_layout(
         id: &str,
@@ -95,20 +68,7 @@ impl MiniGrid {
         }
         let spec = spec_of(id, layout.as_ref(), obs_mode);
         let grid = Grid::new(w, h);
-        let stride = grid.stride();
-        let mut offsets = [[0i32; VIEW_CELLS]; 4];
-        for (dir, offs) in offsets.iter_mut().enumerate() {
-            let (fx, fy) = DIR_TO_VEC[dir];
-            let (rx, ry) = (-fy, fx);
-            for vy in 0..VIEW as i32 {
-                for vx in 0..VIEW as i32 {
-                    // §6.3 closed form: world = agent + f * (6 - vy) + r * (vx - 3).
-                    let dx = fx * (6 - vy) + rx * (vx - 3);
-                    let dy = fy * (6 - vy) + ry * (vx - 3);
-                    offs[(vy * VIEW as i32 + vx) as usize] = dx + dy * stride;
-                }
-            }
-        }
+        let offsets = ViewOffsets::new(grid.stride());
         if obs_mode == ObsMode::Rgb {
             Atlas::tile8(); // build the shared atlas now, not inside the first step
         }
@@ -242,7 +202,7 @@ impl MiniGrid {
         let fwd_cell = if in_grid {
             st.grid.get(fwd.0, fwd.1)
         } else {
-            Some(Obj::Wall(super::Color::Grey))
+            Some(Obj::Wall(Color::Grey))
         };
         match action {
             Action::Left => st.agent_dir = (st.agent_dir + 3) % 4,
@@ -379,6 +339,40 @@ impl MiniGrid {
     pub fn rng(&self) -> &NumpyRng {
         &self.st.rng
     }
+
+    /// `pprint_grid()` / `str(env)`: two characters per cell, rows joined by `\n` (§10 `ascii`;
+    /// key: [`ASCII_LEGEND`](ascii::ASCII_LEGEND)).
+    pub fn ascii(&self) -> String {
+        ascii::grid_text(&self.st)
+    }
+
+    /// The agent's view of the current state (§6).
+    #[inline]
+    fn agent_view(&self) -> View<'_> {
+        View {
+            st: &self.st,
+            offsets: &self.offsets,
+        }
+    }
+
+    /// The visibility mask of the current view, `mask[vx][vy]` (§6.4).
+    pub fn visibility(&self) -> [[bool; VIEW]; VIEW] {
+        self.agent_view().visibility()
+    }
+
+    /// The symbolic view in numpy's `obs["image"]` layout: `out[(vx * 7 + vy) * 3 + c]`.
+    ///
+    /// # Panics
+    /// If `out.len() != 147`.
+    pub fn observe_numpy_image(&self, out: &mut [u8]) {
+        self.agent_view().write_numpy_image(out);
+    }
+
+    /// Full-grid render (`RGBImgObsWrapper` / `env.render()`, §7): `(height * ts) × (width * ts)`
+    /// RGB, row-major; `highlight` shades the cells the agent sees. Returns `(rows, cols, pixels)`.
+    pub fn render_full(&self, tile_size: usize, highlight: bool) -> (usize, usize, Vec<u8>) {
+        render::full_grid(&self.agent_view(), tile_size, highlight)
+    }
 }
 
 impl Env for MiniGrid {
@@ -403,8 +397,8 @@ impl Env for MiniGrid {
 
     fn observe(&self, out: &mut [u8]) {
         match self.obs_mode {
-            ObsMode::Symbolic => self.observe_symbolic_hwc(out),
-            ObsMode::Rgb => self.observe_rgb(out),
+            ObsMode::Symbolic => self.agent_view().write_symbolic_hwc(out),
+            ObsMode::Rgb => render::agent_view_rgb(&self.agent_view(), out),
         }
     }
 

@@ -1,6 +1,10 @@
 //! The MiniGrid grid (minigrid.md §2): a `width × height` array of cells, `None` = empty.
 
-use super::objects::{CODE_OUTSIDE, ContentsId, Obj, code};
+use super::objects::{CODE_OUTSIDE, Color, ContentsId, Obj, code};
+
+/// `DIR_TO_VEC` (§4): the unit step `(dx, dy)` of each agent direction (0 right, 1 down, 2 left,
+/// 3 up) in grid coordinates.
+pub(super) const DIR_TO_VEC: [(i32, i32); 4] = [(1, 0), (0, 1), (-1, 0), (0, -1)];
 
 /// Border of out-of-grid cells kept around the grid in the packed code array, so that every
 /// cell of a 7×7 view around an in-grid agent can be read without a bounds check (§6.2).
@@ -104,14 +108,14 @@ impl Grid {
     /// `horz_wall(x, y, length)`: grey walls from `(x, y)` to the right.
     pub fn horz_wall(&mut self, x: i32, y: i32, length: i32) {
         for i in 0..length {
-            self.set(x + i, y, Some(Obj::Wall(super::Color::Grey)));
+            self.set(x + i, y, Some(Obj::Wall(Color::Grey)));
         }
     }
 
     /// `vert_wall(x, y, length)`: grey walls from `(x, y)` down.
     pub fn vert_wall(&mut self, x: i32, y: i32, length: i32) {
         for j in 0..length {
-            self.set(x, y + j, Some(Obj::Wall(super::Color::Grey)));
+            self.set(x, y + j, Some(Obj::Wall(Color::Grey)));
         }
     }
 

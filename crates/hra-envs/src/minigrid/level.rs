@@ -1,12 +1,33 @@
 //! The level-generation API (docs/minigrid.md §8): the [`Layout`] trait a level generator
-//! implements, the [`Generator`] it builds a level with (grid, numpy RNG helpers, agent), and
-//! MultiRoom's [`Room`]s.
+//! implements, the [`Generator`] it builds a level with (grid, numpy RNG helpers, agent), the
+//! episode [`State`] it generates into, and MultiRoom's [`Room`]s.
 
 use std::fmt;
 
-use super::engine::State;
 use super::grid::Grid;
 use super::objects::Obj;
+use super::rng::NumpyRng;
+
+/// Max `place_obj` tries before generation gives up (Python: unbounded). A room interior always
+/// has free cells, so hitting it means a broken layout, not bad luck.
+pub const MAX_PLACE_TRIES: u32 = 100_000;
+
+/// The mutable state of one MiniGrid episode: what a [`Layout`] generates into, what the engine
+/// steps and what the view and the renders read.
+#[derive(Debug, Clone)]
+pub(super) struct State {
+    pub(super) grid: Grid,
+    pub(super) rng: NumpyRng,
+    pub(super) agent_pos: (i32, i32),
+    pub(super) agent_dir: u8,
+    pub(super) carrying: Option<Obj>,
+    pub(super) step_count: u32,
+    pub(super) goal_pos: Option<(i32, i32)>,
+    pub(super) rooms: Vec<Room>,
+    /// Reused scratch room list for generators (no allocation per reset).
+    pub(super) room_scratch: Vec<Room>,
+    pub(super) ended: bool,
+}
 
 /// A MultiRoom room (as in the traces' `initial_state.rooms`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,7 +79,7 @@ impl Generator<'_> {
     }
 
     /// `place_obj(obj, top, size)` (§8): rejection-samples a free cell not under the agent, `x`
-    /// drawn before `y`; gives up after [`MAX_PLACE_TRIES`](super::MAX_PLACE_TRIES) tries.
+    /// drawn before `y`; gives up after [`MAX_PLACE_TRIES`] tries.
     pub fn place_obj(
         &mut self,
         obj: Option<Obj>,
@@ -67,7 +88,7 @@ impl Generator<'_> {
     ) -> Result<(i32, i32), String> {
         let top = (top.0.max(0), top.1.max(0));
         let (w, h) = (self.st.grid.width(), self.st.grid.height());
-        for _ in 0..super::MAX_PLACE_TRIES {
+        for _ in 0..MAX_PLACE_TRIES {
             let x = self.rand_int(top.0, (top.0 + size.0).min(w));
             let y = self.rand_int(top.1, (top.1 + size.1).min(h));
             if self.st.grid.get(x, y).is_some() || (x, y) == self.st.agent_pos {
@@ -78,7 +99,7 @@ impl Generator<'_> {
         }
         Err(format!(
             "no free cell for {obj:?} in the {size:?} rectangle at {top:?} after {} tries",
-            super::MAX_PLACE_TRIES
+            MAX_PLACE_TRIES
         ))
     }
 

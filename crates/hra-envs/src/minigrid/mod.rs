@@ -38,6 +38,20 @@
 //!
 //! After either, [`Env::step`](crate::Env::step) panics until the next reset (Python would keep
 //! stepping; the vector env resets instead, see [`VecEnv`](crate::VecEnv)).
+//!
+//! # Modules, lowest first
+//! Each module imports only from modules above it in this list, never back:
+//!
+//! 1. `objects` (cells and their encodings), `rng` (numpy's generator), `action`;
+//! 2. `grid` (the cells of a level, `DIR_TO_VEC`);
+//! 3. `level` (the episode `State`, the [`Layout`] trait and its [`Generator`]);
+//!    `multiroom` and `fourrooms`, the layouts, import only `level`, `grid` and `objects`;
+//! 4. `view` (the agent's 7×7 view of a `State`, the symbolic observations);
+//! 5. [`render`] (tiles, the atlas, the RGB agent view and the full-grid render of a `View`);
+//! 6. `ascii` (the text render of a `State`);
+//! 7. `engine` ([`MiniGrid`]: reset, step, and the public faces of 4–6);
+//! 8. this module, the registry ([`IDS`], [`layout`], [`spec`], [`MiniGrid::new`]), then
+//!    [`trace`] (replays of recorded Python episodes).
 
 mod action;
 mod ascii;
@@ -53,24 +67,15 @@ pub mod trace;
 mod view;
 
 pub use action::Action;
+pub use ascii::ASCII_LEGEND;
 pub use engine::MiniGrid;
 pub use fourrooms::FourRooms;
 pub use grid::Grid;
-pub use level::{Generator, Layout, Room};
+pub use level::{Generator, Layout, MAX_PLACE_TRIES, Room};
 pub use multiroom::{MAX_ROOM_LAYOUT_ATTEMPTS, MultiRoom};
 pub use objects::{Color, ContentsId, Obj, object_idx, state_idx};
 pub use render::Atlas;
 pub use rng::{NumpyRng, SeedSequence};
-
-/// Max `place_obj` tries before generation gives up (Python: unbounded). A room interior always
-/// has free cells, so hitting it means a broken layout, not bad luck.
-pub const MAX_PLACE_TRIES: u32 = 100_000;
-
-/// Key to [`MiniGrid::ascii`] (`pprint_grid`): two characters per cell.
-pub const ASCII_LEGEND: &str = "legend: two characters per cell, kind then colour initial \
-(R red, G green/grey, B blue, P purple, Y yellow); W wall, D closed door, L locked door, \
-__ open door, G goal, K key, A ball, B box, F floor, V lava; >> VV << ^^ agent facing \
-right/down/left/up; blank = empty";
 
 /// The registered MiniGrid ids, in a stable order.
 pub const IDS: &[&str] = &[
@@ -97,4 +102,15 @@ pub fn layout(id: &str) -> Option<std::sync::Arc<dyn Layout>> {
         "MiniGrid-FourRooms-v0" => Arc::new(FourRooms),
         _ => return None,
     })
+}
+
+impl MiniGrid {
+    /// The registered env `id` (see [`IDS`]), reset to seed 0.
+    pub fn new(id: &str, obs_mode: crate::ObsMode) -> Result<Self, crate::EnvError> {
+        let layout = layout(id).ok_or_else(|| crate::EnvError::UnknownEnv {
+            id: id.to_string(),
+            known: crate::registered_ids().join(", "),
+        })?;
+        Self::with_layout(id, layout, obs_mode)
+    }
 }

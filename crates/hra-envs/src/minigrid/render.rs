@@ -1,13 +1,16 @@
 //! RGB rendering bit-exact with minigrid's `Grid.render_tile` (minigrid.md §7): supersampled
 //! shapes in f64, highlight, 3×3 box downsample with truncation; plus a precomputed tile atlas so
-//! the 56×56 agent view is 392 row copies.
+//! the 56×56 agent view is 392 row copies. Draws the agent's [`View`] (the RGB observation) and
+//! the whole grid.
 
 use std::sync::OnceLock;
 
-use super::MiniGrid;
-use super::engine::DIR_TO_VEC;
+use super::grid::DIR_TO_VEC;
 use super::objects::{Color, Obj, object_idx, state_idx};
-use super::view::TILE;
+use super::view::{AGENT_CELL, VIEW, VIEW_CELLS, View};
+
+/// RGB tile size of the agent view (`RGBImgPartialObsWrapper` default).
+pub(super) const TILE: usize = 8;
 
 /// `subdivs` of `render_tile` (§7.1).
 const SUBDIVS: usize = 3;
@@ -313,8 +316,6 @@ impl Atlas {
     }
 }
 
-/// Side of the agent view in cells.
-const VIEW: usize = 7;
 /// Bytes of one 56×56×3 agent view at tile 8.
 pub const POV_RGB_LEN: usize = VIEW * 8 * VIEW * 8 * 3;
 
@@ -356,54 +357,78 @@ pub fn pov_from_image(image: &[u8], out: &mut [u8]) {
     blit_pov(atlas, &tiles, out);
 }
 
-impl MiniGrid {
-    /// Full-grid render (`RGBImgObsWrapper` / `env.render()`, §7): `(height * ts) × (width * ts)`
-    /// RGB, row-major; `highlight` shades the cells the agent sees. Returns `(rows, cols, pixels)`.
-    pub fn render_full(&self, tile_size: usize, highlight: bool) -> (usize, usize, Vec<u8>) {
-        let owned;
-        let atlas = if tile_size == TILE {
-            Atlas::tile8()
-        } else {
-            owned = Atlas::new(tile_size);
-            &owned
-        };
-        let st = &self.st;
-        let (w, h) = (st.grid.width(), st.grid.height());
-        let mut hl = vec![false; (w * h) as usize];
-        if highlight {
-            let vis = self.visibility();
-            let (fx, fy) = DIR_TO_VEC[usize::from(st.agent_dir)];
-            let (rx, ry) = (-fy, fx);
-            for (vx, col) in vis.iter().enumerate() {
-                for (vy, &seen) in col.iter().enumerate() {
-                    let (a, b) = (6 - vy as i32, vx as i32 - 3);
-                    let (x, y) = (
-                        st.agent_pos.0 + fx * a + rx * b,
-                        st.agent_pos.1 + fy * a + ry * b,
-                    );
-                    if seen && st.grid.in_bounds(x, y) {
-                        hl[(y * w + x) as usize] = true;
-                    }
-                }
-            }
-        }
-        let (rows, cols) = (h as usize * tile_size, w as usize * tile_size);
-        let mut img = vec![0u8; rows * cols * 3];
-        let row_bytes = tile_size * 3;
-        for y in 0..h {
-            for x in 0..w {
-                let enc = st.grid.get(x, y).map(Obj::encode);
-                let agent = ((x, y) == st.agent_pos).then_some(st.agent_dir);
-                let tile = atlas.tile(enc, agent, hl[(y * w + x) as usize]);
-                for py in 0..tile_size {
-                    let d = ((y as usize * tile_size + py) * cols + x as usize * tile_size) * 3;
-                    img[d..d + row_bytes]
-                        .copy_from_slice(&tile[py * row_bytes..(py + 1) * row_bytes]);
-                }
-            }
-        }
-        (rows, cols, img)
+/// The RGB agent view (`RGBImgPartialObsWrapper`, §7) of `view` into the 56×56×3 frame `out`.
+///
+/// # Panics
+/// If `out.len() != 56 * 56 * 3`.
+pub(super) fn agent_view_rgb(view: &View<'_>, out: &mut [u8]) {
+    let out: &mut [u8; POV_RGB_LEN] = out
+        .try_into()
+        .expect("RGB observation buffer must be 56*56*3 bytes");
+    let atlas = Atlas::tile8();
+    let (view, _) = view.codes_and_mask();
+    // §7 POV: unseen → plain empty tile; seen → highlighted; the agent's cell gets the
+    // upward triangle (agent_dir = 3) over what it carries.
+    let mut tiles = [0usize; VIEW_CELLS];
+    for (k, (t, &c)) in tiles.iter_mut().zip(view.iter()).enumerate() {
+        let enc = [c as u8, (c >> 8) as u8, (c >> 16) as u8];
+        let seen = enc[0] != object_idx::UNSEEN;
+        let agent = (k == AGENT_CELL).then_some(3);
+        *t = atlas.index(enc, agent, seen);
     }
+    blit_pov(atlas, &tiles, out);
+}
+
+/// Full-grid render of `view`'s state (`RGBImgObsWrapper` / `env.render()`, §7):
+/// `(height * ts) × (width * ts)` RGB, row-major; `highlight` shades the cells the agent sees.
+/// Returns `(rows, cols, pixels)`.
+pub(super) fn full_grid(
+    view: &View<'_>,
+    tile_size: usize,
+    highlight: bool,
+) -> (usize, usize, Vec<u8>) {
+    let owned;
+    let atlas = if tile_size == TILE {
+        Atlas::tile8()
+    } else {
+        owned = Atlas::new(tile_size);
+        &owned
+    };
+    let st = view.st;
+    let (w, h) = (st.grid.width(), st.grid.height());
+    let mut hl = vec![false; (w * h) as usize];
+    if highlight {
+        let vis = view.visibility();
+        let (fx, fy) = DIR_TO_VEC[usize::from(st.agent_dir)];
+        let (rx, ry) = (-fy, fx);
+        for (vx, col) in vis.iter().enumerate() {
+            for (vy, &seen) in col.iter().enumerate() {
+                let (a, b) = (6 - vy as i32, vx as i32 - 3);
+                let (x, y) = (
+                    st.agent_pos.0 + fx * a + rx * b,
+                    st.agent_pos.1 + fy * a + ry * b,
+                );
+                if seen && st.grid.in_bounds(x, y) {
+                    hl[(y * w + x) as usize] = true;
+                }
+            }
+        }
+    }
+    let (rows, cols) = (h as usize * tile_size, w as usize * tile_size);
+    let mut img = vec![0u8; rows * cols * 3];
+    let row_bytes = tile_size * 3;
+    for y in 0..h {
+        for x in 0..w {
+            let enc = st.grid.get(x, y).map(Obj::encode);
+            let agent = ((x, y) == st.agent_pos).then_some(st.agent_dir);
+            let tile = atlas.tile(enc, agent, hl[(y * w + x) as usize]);
+            for py in 0..tile_size {
+                let d = ((y as usize * tile_size + py) * cols + x as usize * tile_size) * 3;
+                img[d..d + row_bytes].copy_from_slice(&tile[py * row_bytes..(py + 1) * row_bytes]);
+            }
+        }
+    }
+    (rows, cols, img)
 }
 
 #[cfg(test)]

@@ -1,29 +1,60 @@
 //! The agent's egocentric view (docs/minigrid.md §6): the 7×7 cells in front of the agent,
-//! `process_vis` on bit rows, and the symbolic and RGB observations built from it (§7's agent
-//! view).
+//! `process_vis` on bit rows, and the symbolic observations built from it. The RGB agent view
+//! (§7) is `render.rs`'s, drawn from `View::codes_and_mask`.
 
-use super::MiniGrid;
-use super::objects::{CODE_EMPTY, OPAQUE, code, object_idx};
-use super::render::{Atlas, POV_RGB_LEN};
+use super::grid::DIR_TO_VEC;
+use super::level::State;
+use super::objects::{CODE_EMPTY, OPAQUE, code};
 
 /// `agent_view_size` (§1): the view is `VIEW × VIEW`.
 pub(super) const VIEW: usize = 7;
 /// Cells in the view.
 pub(super) const VIEW_CELLS: usize = VIEW * VIEW;
 /// Index of the agent's own view cell `(3, 6)` in `vy * 7 + vx` order.
-const AGENT_CELL: usize = 6 * VIEW + 3;
-/// RGB tile size of the agent view (`RGBImgPartialObsWrapper` default).
-pub(super) const TILE: usize = 8;
+pub(super) const AGENT_CELL: usize = 6 * VIEW + 3;
 
-impl MiniGrid {
+/// Per direction, the packed-code offset of view cell `vy * 7 + vx` from the agent's cell, for
+/// one grid stride (computed once per env).
+#[derive(Debug, Clone)]
+pub(super) struct ViewOffsets([[i32; VIEW_CELLS]; 4]);
+
+impl ViewOffsets {
+    /// The offsets in a grid whose packed codes have rows of `stride` cells.
+    pub(super) fn new(stride: i32) -> Self {
+        let mut offsets = [[0i32; VIEW_CELLS]; 4];
+        for (dir, offs) in offsets.iter_mut().enumerate() {
+            let (fx, fy) = DIR_TO_VEC[dir];
+            let (rx, ry) = (-fy, fx);
+            for vy in 0..VIEW as i32 {
+                for vx in 0..VIEW as i32 {
+                    // §6.3 closed form: world = agent + f * (6 - vy) + r * (vx - 3).
+                    let dx = fx * (6 - vy) + rx * (vx - 3);
+                    let dy = fy * (6 - vy) + ry * (vx - 3);
+                    offs[(vy * VIEW as i32 + vx) as usize] = dx + dy * stride;
+                }
+            }
+        }
+        Self(offsets)
+    }
+}
+
+/// The agent's view of one episode state: the state and its grid's [`ViewOffsets`].
+pub(super) struct View<'a> {
+    /// The episode state seen.
+    pub(super) st: &'a State,
+    /// The view offsets of `st`'s grid.
+    pub(super) offsets: &'a ViewOffsets,
+}
+
+impl View<'_> {
     /// The packed codes of the observed view (`vy * 7 + vx`), unseen cells 0, and the
     /// visibility rows (bit `vx` of `mask[vy]`), §6.
     #[inline]
-    pub(super) fn view(&self) -> ([u32; VIEW_CELLS], [u8; VIEW]) {
-        let st = &self.st;
+    pub(super) fn codes_and_mask(&self) -> ([u32; VIEW_CELLS], [u8; VIEW]) {
+        let st = self.st;
         let codes = st.grid.codes();
         let base = st.grid.code_index(st.agent_pos.0, st.agent_pos.1) as i32;
-        let offs = &self.offsets[usize::from(st.agent_dir)];
+        let offs = &self.offsets.0[usize::from(st.agent_dir)];
         let mut view = [0u32; VIEW_CELLS];
         let mut clear = [0u8; VIEW];
         for (vy, row_clear) in clear.iter_mut().enumerate() {
@@ -53,8 +84,8 @@ impl MiniGrid {
     }
 
     /// The visibility mask of the current view, `mask[vx][vy]` (§6.4).
-    pub fn visibility(&self) -> [[bool; VIEW]; VIEW] {
-        let (_, rows) = self.view();
+    pub(super) fn visibility(&self) -> [[bool; VIEW]; VIEW] {
+        let (_, rows) = self.codes_and_mask();
         let mut m = [[false; VIEW]; VIEW];
         for (vx, col) in m.iter_mut().enumerate() {
             for (vy, v) in col.iter_mut().enumerate() {
@@ -68,9 +99,9 @@ impl MiniGrid {
     ///
     /// # Panics
     /// If `out.len() != 147`.
-    pub fn observe_numpy_image(&self, out: &mut [u8]) {
+    pub(super) fn write_numpy_image(&self, out: &mut [u8]) {
         assert_eq!(out.len(), VIEW_CELLS * 3, "image buffer must be 7*7*3");
-        let (view, _) = self.view();
+        let (view, _) = self.codes_and_mask();
         for vy in 0..VIEW {
             for vx in 0..VIEW {
                 let c = view[vy * VIEW + vx];
@@ -82,34 +113,17 @@ impl MiniGrid {
         }
     }
 
-    pub(super) fn observe_symbolic_hwc(&self, out: &mut [u8]) {
+    /// The symbolic observation (`[7, 7, 3]` HWC, the module docs' layout).
+    pub(super) fn write_symbolic_hwc(&self, out: &mut [u8]) {
         let out: &mut [u8; VIEW_CELLS * 3] = out
             .try_into()
             .expect("symbolic observation buffer must be 7*7*3 bytes");
-        let (view, _) = self.view();
+        let (view, _) = self.codes_and_mask();
         for (k, c) in view.iter().enumerate() {
             out[k * 3] = *c as u8;
             out[k * 3 + 1] = (*c >> 8) as u8;
             out[k * 3 + 2] = (*c >> 16) as u8;
         }
-    }
-
-    pub(super) fn observe_rgb(&self, out: &mut [u8]) {
-        let out: &mut [u8; POV_RGB_LEN] = out
-            .try_into()
-            .expect("RGB observation buffer must be 56*56*3 bytes");
-        let atlas = Atlas::tile8();
-        let (view, _) = self.view();
-        // §7 POV: unseen → plain empty tile; seen → highlighted; the agent's cell gets the
-        // upward triangle (agent_dir = 3) over what it carries.
-        let mut tiles = [0usize; VIEW_CELLS];
-        for (k, (t, &c)) in tiles.iter_mut().zip(view.iter()).enumerate() {
-            let enc = [c as u8, (c >> 8) as u8, (c >> 16) as u8];
-            let seen = enc[0] != object_idx::UNSEEN;
-            let agent = (k == AGENT_CELL).then_some(3);
-            *t = atlas.index(enc, agent, seen);
-        }
-        super::render::blit_pov(atlas, &tiles, out);
     }
 }
 
