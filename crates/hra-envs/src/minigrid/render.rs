@@ -1,6 +1,6 @@
 //! RGB rendering bit-exact with minigrid's `Grid.render_tile` (minigrid.md §7): supersampled
 //! shapes in f64, highlight, 3×3 box downsample with truncation; plus a precomputed tile atlas so
-//! the 56×56 agent view is 392 row copies. Draws the agent's [`View`] (the RGB observation) and
+//! the 56×56 agent view is 392 row copies. Draws the agent's `View` (the RGB observation) and
 //! the whole grid.
 
 use std::sync::OnceLock;
