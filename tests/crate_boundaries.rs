@@ -1,6 +1,7 @@
 //! The crate boundaries of docs/ARCHITECTURE.md, checked with `cargo tree` and `cargo metadata`:
-//! hra-core has no dependency at all unless its optional `serde` feature is on; hra-core and
-//! hra-envs never see a Burn crate.
+//! hra-core (unless its optional `serde` feature is on) and hra-stats have no dependency at all;
+//! hra-core, hra-stats and hra-envs never see a Burn crate; hra-envs does not need the advantage
+//! math (hra-core).
 
 use std::process::Command;
 
@@ -42,14 +43,24 @@ fn normal_dependencies(package: &str, features: &[&str]) -> Vec<String> {
         .collect()
 }
 
-#[test]
-fn hra_core_has_no_dependencies() {
-    let deps = normal_dependencies("hra-core", &[]);
+/// Asserts that `package` with its default features depends on nothing (std only).
+fn assert_std_only(package: &str) {
+    let deps = normal_dependencies(package, &[]);
     assert_eq!(
         deps,
-        vec!["hra-core".to_string()],
-        "hra-core must stay std-only (a dependency it needs goes behind an optional feature)"
+        vec![package.to_string()],
+        "{package} must stay std-only (a dependency it needs goes behind an optional feature)"
     );
+}
+
+#[test]
+fn hra_core_has_no_dependencies() {
+    assert_std_only("hra-core");
+}
+
+#[test]
+fn hra_stats_has_no_dependencies() {
+    assert_std_only("hra-stats");
 }
 
 /// hra-core's dependencies are all optional and all belong to its `serde` feature, which no
@@ -109,6 +120,7 @@ fn envs_know_nothing_of_burn() {
     for (package, features) in [
         ("hra-core", &[][..]),
         ("hra-core", &["serde"][..]),
+        ("hra-stats", &[][..]),
         ("hra-envs", &[][..]),
     ] {
         let burn: Vec<String> = normal_dependencies(package, features)
@@ -120,4 +132,13 @@ fn envs_know_nothing_of_burn() {
             "{package} {features:?} depends on {burn:?}"
         );
     }
+}
+
+#[test]
+fn envs_do_not_need_the_advantage_math() {
+    let deps = normal_dependencies("hra-envs", &[]);
+    assert!(
+        !deps.iter().any(|d| d == "hra-core"),
+        "hra-envs depends on hra-core: {deps:?}"
+    );
 }

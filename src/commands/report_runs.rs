@@ -16,8 +16,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_core::aggregate_metrics::ScoreMatrix;
 use hra_core::{AdvantageMode, GammaReading};
+use hra_stats::aggregate_metrics::ScoreMatrix;
 use serde::Serialize;
 use serde_json::Value;
 

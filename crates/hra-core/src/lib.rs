@@ -25,9 +25,7 @@
 //! | [`combine`] | HRA-Avg / HRA-Hyp (readings A and B, lower/upper Riemann) / largest / single |
 //! | [`normalize`] | advantage standardisation, the VecNormalize-style return scaler |
 //! | [`stats`] | explained variance |
-//! | [`sample_stats`] | percentiles, interquartile mean, bootstrap interval, histogram (evaluation reports) |
 //! | `cases` (feature `serde`) | the JSON case schema of `hra advantages`: parse, check by field, compute |
-//! | [`aggregate_metrics`] | rliable's aggregates over runs × tasks: mean, median, IQM, optimality gap, probability of improvement, performance profiles, stratified-bootstrap intervals |
 //!
 //! Equations, edge cases and test vectors: `docs/algorithms.md` §4–§6 (in the repository); symbols:
 //! `docs/notation.md`.
@@ -72,7 +70,6 @@
 
 #![deny(missing_docs)]
 
-pub mod aggregate_metrics;
 #[cfg(feature = "serde")]
 pub mod cases;
 pub mod combine;
@@ -80,7 +77,6 @@ mod error;
 pub mod gae;
 pub mod heads;
 pub mod normalize;
-pub mod sample_stats;
 pub mod stats;
 
 pub use combine::{AdvantageMode, Combiner, GammaReading, Hyperbolic, ResolvedHeads, RiemannRule};
