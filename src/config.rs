@@ -243,14 +243,6 @@ pub fn apply_set(root: &mut Value, set: &str) -> Result<()> {
     Ok(())
 }
 
-/// Whether a run whose config changed only at `changed` (dotted paths, from
-/// [`differing_paths`]) goes on into exactly the run `now` trains from the start: only
-/// `total_steps` changed and nothing else depends on it, i.e. the learning rate does not anneal
-/// (docs/runs.md, "Extending a run").
-pub fn extends_exactly(changed: &[String], now: &RunConfig) -> bool {
-    changed == ["total_steps"] && !now.ppo.anneal_lr
-}
-
 /// The dotted paths at which two config values differ (leaves only), e.g. `ppo.learning_rate`.
 pub fn differing_paths(a: &Value, b: &Value) -> Vec<String> {
     fn walk(a: &Value, b: &Value, at: &str, out: &mut Vec<String>) {
@@ -300,7 +292,8 @@ pub struct ResolvedRun {
     pub trainer: ResolvedTrainer,
 }
 
-/// What a run directory's `config.json` holds: the config and what it resolved to.
+/// What a run directory's `config.json` holds: the config and what it resolved to (read and
+/// written by [`crate::run_dir`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RunRecord {
@@ -308,25 +301,6 @@ pub struct RunRecord {
     pub run: RunConfig,
     /// What resolution computed from it.
     pub resolved: ResolvedFacts,
-}
-
-impl RunRecord {
-    /// Reads `RUN_DIR/config.json`; `flag` names the argument that pointed here (`--resume`).
-    ///
-    /// # Errors
-    /// An [`InputError`] naming the directory or file: no run there, or not a run record.
-    pub fn read(run_dir: &Path, flag: &str) -> Result<Self> {
-        let path = run_dir.join("config.json");
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            InputError::new(format!(
-                "{flag} {}: no run here ({}: {e})",
-                run_dir.display(),
-                path.display()
-            ))
-        })?;
-        serde_json::from_str(&text)
-            .map_err(|e| InputError::new(format!("{}: not a run record: {e}", path.display())))
-    }
 }
 
 /// The computed part of a [`RunRecord`].

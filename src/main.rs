@@ -6,13 +6,13 @@
 
 mod allocator;
 mod backend;
-mod checkpoint;
 mod commands;
 mod config;
 mod episode_gif;
 mod flat_record;
 mod input_error;
 mod plot;
+mod run_dir;
 mod tensorboard;
 
 use std::process::ExitCode;

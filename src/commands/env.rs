@@ -298,7 +298,7 @@ fn art_for(env_id: &str, name: &str) -> anyhow::Result<Art> {
 /// Writes `img` enlarged `scale` times as a PNG at `path` (temp file + rename).
 fn write_png(path: &std::path::Path, img: &RgbImage, scale: usize) -> anyhow::Result<()> {
     let bytes = img.upscaled(scale).to_png();
-    super::train::write_atomic(path, &bytes)
+    crate::run_dir::write_atomic(path, &bytes)
 }
 
 fn show(args: ShowArgs) -> anyhow::Result<ExitCode> {

@@ -16,9 +16,9 @@ use hra_ppo::{EvalMoment, EvalSpec};
 use serde::Serialize;
 
 use crate::backend::{self, Backend};
-use crate::config::RunRecord;
 use crate::episode_gif::GifRecorder;
-use crate::{InputError, checkpoint};
+use crate::InputError;
+use crate::run_dir::{self, checkpoint};
 
 /// Bootstrap resamples behind `return_ci95`.
 const BOOTSTRAP_REPS: usize = 10_000;
@@ -227,7 +227,7 @@ impl EvalReport {
 
 /// Runs `hra eval`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let record = RunRecord::read(&args.run_dir, "hra eval")?;
+    let record = run_dir::read_record(&args.run_dir, "hra eval")?;
     let mut cfg = record.run;
     if let Some(name) = &args.backend {
         cfg.backend = Backend::from_flag(name)?;

@@ -22,6 +22,7 @@ use serde_json::Value;
 
 use super::report::{self, Input, Ordered, Report};
 use crate::InputError;
+use crate::run_dir::{self, IdentityError, RunIdentity};
 
 /// What `hra report` passes on for run directories.
 pub struct Options {
@@ -186,45 +187,21 @@ pub fn run(opts: Options) -> Result<ExitCode> {
 /// Reads one run directory's label, task, seed and final test score.
 fn read_run(dir: &Path, label_with: &[String], metric: &str, over: Over) -> Result<RunScore> {
     let d = dir.display();
-    let config = read_json(
-        &dir.join("config.json"),
-        "pass run directories written by hra train",
-    )?;
-    let run = &config["run"];
-    let field = |path: &[&str]| -> Result<&Value> {
-        let v = path.iter().fold(run, |v, k| &v[*k]);
-        if v.is_null() {
-            Err(InputError::new(format!(
-                "{d}/config.json: no run.{}; pass run directories written by hra train",
-                path.join(".")
-            )))
-        } else {
-            Ok(v)
-        }
-    };
-    let string = |path: &[&str]| -> Result<String> {
-        field(path)?.as_str().map(String::from).ok_or_else(|| {
-            InputError::new(format!(
-                "{d}/config.json: run.{} is not a string",
-                path.join(".")
-            ))
-        })
-    };
-    let algo = string(&["algo"])?;
-    let mode = string(&["advantage", "mode"])?;
-    let task = string(&["env", "id"])?;
-    let seed = field(&["seed"])?.as_u64().ok_or_else(|| {
-        InputError::new(format!("{d}/config.json: run.seed is not a whole number"))
-    })?;
+    let identity = RunIdentity::read(dir).map_err(|e| identity_error(dir, e))?;
+    let word = |e| identity_error(dir, e);
+    let algo = identity.algo().map_err(word)?.to_string();
+    let mode = identity.mode().map_err(word)?.to_string();
+    let task = identity.env_id().map_err(word)?.to_string();
+    let seed = identity.seed().map_err(word)?;
     let score = match over {
-        Over::Test => last_test_score(dir, metric)?,
+        Over::Test => run_dir::last_test_score(dir, metric)?,
         Over::Training => training_score(dir, metric)?,
     };
     let mut label = format!("{algo}/{mode}");
     if mode == "hra-hyp" {
         // Which reading of the γ list (docs/algorithms.md §4.3) is part of what was run.
-        let gammas_are = string(&["advantage", "hyp", "gammas_are"])?;
-        let reading = reading_letter(&gammas_are).ok_or_else(|| {
+        let gammas_are = identity.gammas_are().map_err(word)?;
+        let reading = run_dir::reading_letter(gammas_are).ok_or_else(|| {
             InputError::new(format!(
                 "{d}/config.json: run.advantage.hyp.gammas_are = {gammas_are:?}; expected \"abscissae\" or \"head-discounts\""
             ))
@@ -232,8 +209,7 @@ fn read_run(dir: &Path, label_with: &[String], metric: &str, over: Over) -> Resu
         label.push_str(&format!("-{reading}"));
     }
     for path in label_with {
-        let parts: Vec<&str> = path.split('.').collect();
-        let value = field(&parts).map_err(|_| {
+        let value = identity.field(path).ok().filter(|v| !v.is_null()).ok_or_else(|| {
             InputError::new(format!(
                 "--label-with {path}: {d}/config.json has no run.{path}; name a field of the run config (e.g. advantage.gammas, seed)"
             ))
@@ -253,60 +229,35 @@ fn read_run(dir: &Path, label_with: &[String], metric: &str, over: Over) -> Resu
     })
 }
 
-/// The `metric` column of the last `split = test` row of `DIR/eval.csv`.
-fn last_test_score(dir: &Path, metric: &str) -> Result<f64> {
-    let path = dir.join("eval.csv");
-    let p = path.display();
-    let fix = "train with eval.interval > 0 (the held-out test evaluation) until at least one evaluation has run";
-    let text = fs::read_to_string(&path)
-        .map_err(|e| InputError::new(format!("{p}: cannot read ({e}); {fix}")))?;
-    let mut reader = csv::Reader::from_reader(text.as_bytes());
-    let header = reader
-        .headers()
-        .map_err(|e| InputError::new(format!("{p}: not a CSV file ({e})")))?
-        .clone();
-    let position = |name: &str| header.iter().position(|c| c == name);
-    let split = position("split").ok_or_else(|| {
-        InputError::new(format!(
-            "{p}: no split column; pass run directories written by hra train"
-        ))
-    })?;
-    let ret = position(metric).ok_or_else(|| {
-        let numeric: Vec<&str> = header
-            .iter()
-            .filter(|c| !matches!(*c, "update" | "global_step" | "split" | "episodes"))
-            .collect();
-        InputError::new(format!(
-            "--metric {metric}: {p} has no such column; pick one of {}",
-            numeric.join(", ")
-        ))
-    })?;
-    let mut last = None;
-    for (i, row) in reader.records().enumerate() {
-        let row = row.map_err(|e| InputError::new(format!("{p}: row {}: {e}", i + 1)))?;
-        if row.get(split) == Some("test") {
-            last = Some((i + 1, row.get(ret).unwrap_or("").to_string()));
+/// A run identity that does not read, in `hra report`'s words (a `null` field is no field).
+fn identity_error(dir: &Path, e: IdentityError) -> anyhow::Error {
+    let d = dir.display();
+    let fix = "pass run directories written by hra train";
+    InputError::new(match e {
+        IdentityError::Unreadable { path, error } => {
+            format!("{}: cannot read ({error}); {fix}", path.display())
         }
-    }
-    let Some((row, cell)) = last else {
-        return Err(InputError::new(format!("{p}: no test row; {fix}")));
-    };
-    match cell.parse::<f64>() {
-        Ok(v) if v.is_finite() => Ok(v),
-        _ => Err(InputError::new(format!(
-            "{p}: row {row}: {metric} = {cell:?} is not a finite number (no test episode finished, or the column is empty for this environment); evaluate with more eval.episodes, or pick another --metric"
-        ))),
-    }
-}
-
-/// The letter of an HRA-Hyp γ reading in labels (docs/algorithms.md §4.3, §8.5): `"abscissae"`
-/// is reading A, `"head-discounts"` reading B; `hra report` and `hra plot` both label by it.
-pub(crate) fn reading_letter(gammas_are: &str) -> Option<&'static str> {
-    match gammas_are {
-        "abscissae" => Some("A"),
-        "head-discounts" => Some("B"),
-        _ => None,
-    }
+        IdentityError::NotJson { path, error } => {
+            format!("{}: not valid JSON ({error})", path.display())
+        }
+        IdentityError::Missing { field, .. }
+        | IdentityError::NotText {
+            field,
+            value: Value::Null,
+            ..
+        }
+        | IdentityError::NotWholeNumber {
+            field,
+            value: Value::Null,
+            ..
+        } => format!("{d}/config.json: no {field}; {fix}"),
+        IdentityError::NotText { field, .. } => {
+            format!("{d}/config.json: {field} is not a string")
+        }
+        IdentityError::NotWholeNumber { field, .. } => {
+            format!("{d}/config.json: {field} is not a whole number")
+        }
+    })
 }
 
 /// A run directory's JSON file; `fix` says what to do when it cannot be read.
@@ -319,7 +270,7 @@ fn read_json(path: &Path, fix: &str) -> Result<Value> {
 
 /// The `metric` field of `DIR/summary.json`'s `training_episodes` (every training episode).
 fn training_score(dir: &Path, metric: &str) -> Result<f64> {
-    let path = dir.join("summary.json");
+    let path = run_dir::summary_json(dir);
     let p = path.display();
     let summary = read_json(
         &path,
@@ -530,8 +481,8 @@ fn parse_minmax(spec: &str, tasks: &[String]) -> Result<Normalization> {
 /// (the runs' learning curves), each atomically.
 fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
     fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    super::train::write_atomic(&dir.join("report.json"), json.as_bytes())?;
-    super::train::write_atomic(&dir.join("report.md"), markdown(out).as_bytes())?;
+    run_dir::write_atomic(&dir.join("report.json"), json.as_bytes())?;
+    run_dir::write_atomic(&dir.join("report.md"), markdown(out).as_bytes())?;
     let labels: Vec<String> = out.labels.iter().map(|l| l.to_string()).collect();
     let aggs = &out.report.aggregates.0;
     let panel = |name: &'static str, pick: fn(&report::AggregatesOut) -> &report::EstimateOut| {
@@ -592,9 +543,9 @@ fn write_outputs(dir: &Path, json: &str, out: &RunsReport) -> Result<()> {
         .0
         .iter()
         .flat_map(|(_, runs)| runs.iter())
-        .map(|r| super::plot::read_run(Path::new(&r.dir)))
+        .map(|r| run_dir::read_curves(Path::new(&r.dir)))
         .collect::<Result<Vec<_>>>()?;
-    let groups = super::plot::group_runs(runs);
+    let groups = run_dir::group_runs(runs);
     write_png(dir, "curves", |tmp| {
         crate::plot::learning_curves(&groups, tmp)
     })

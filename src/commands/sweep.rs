@@ -38,6 +38,7 @@ use serde_json::Value;
 
 use crate::InputError;
 use crate::config;
+use crate::run_dir::{self, Refusal, Status};
 
 /// Arguments of `hra sweep`.
 #[derive(clap::Args, Debug)]
@@ -103,82 +104,30 @@ struct Point {
     sets: Vec<String>,
 }
 
-/// What a point needs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Status {
-    /// Finished (`summary.json`): skipped.
-    Done,
-    /// Interrupted (a checkpoint, no summary): resumed.
-    Resume,
-    /// The sweep now asks for more steps than the saved run's `total_steps` (and nothing else
-    /// changed): resumed with `--set total_steps=N`, finished or not.
-    Extend(u64),
-    /// Not started: trained.
-    New,
-}
-
-impl Status {
-    /// What the point whose run directory is `run_dir` needs, `wanted` being its resolved
-    /// config; a saved run that differs from it in anything but `threads` (the sweep's own) and
-    /// a total_steps it can be extended to exactly is an error.
-    fn of(run_dir: &Path, wanted: &config::RunConfig) -> Result<Self> {
-        if run_dir.join("config.json").exists() {
-            let record = config::RunRecord::read(run_dir, "sweep")?;
-            let changed: Vec<String> = config::differing_paths(
-                &serde_json::to_value(&record.run).context("serialising the saved config")?,
-                &serde_json::to_value(wanted).context("serialising the point's config")?,
-            )
-            .into_iter()
-            .filter(|path| path != "threads")
-            .collect();
-            let (saved_steps, steps) = (record.run.total_steps, wanted.total_steps);
-            if config::extends_exactly(&changed, wanted) && steps > saved_steps {
-                return Ok(Self::Extend(steps));
-            }
-            if changed == ["total_steps"] {
-                let why = if steps < saved_steps {
-                    format!(
-                        "the saved run trained to total_steps = {saved_steps} and the sweep asks for {steps}; a sweep only extends runs: raise total_steps"
-                    )
-                } else {
-                    "the sweep changes total_steps of a run whose learning rate anneals (ppo.anneal_lr), so it cannot be extended exactly".into()
-                };
-                return Err(InputError::new(format!(
-                    "{}: {why}, or remove the directory to train it again",
-                    run_dir.display()
-                )));
-            }
-            if !changed.is_empty() {
-                return Err(InputError::new(format!(
-                    "{}: the saved run has other values of {} than the sweep sets now; restore the sweep's values, or remove the directory to train the point again",
-                    run_dir.display(),
-                    changed.join(", ")
-                )));
-            }
-        }
-        if run_dir.join("summary.json").exists() {
-            return Ok(Self::Done);
-        }
-        if !crate::checkpoint::list(run_dir)?.is_empty() {
-            return Ok(Self::Resume);
-        }
-        if run_dir.join("metrics.csv").exists() {
-            return Err(InputError::new(format!(
-                "{}: a run without a checkpoint to resume from; remove the directory to train it again",
-                run_dir.display()
-            )));
-        }
-        Ok(Self::New)
-    }
-
-    fn name(self) -> &'static str {
-        match self {
-            Self::Done => "done",
-            Self::Resume => "resume",
-            Self::Extend(_) => "extend",
-            Self::New => "new",
-        }
-    }
+/// What the point whose run directory is `run_dir` needs ([`run_dir::status()`]), `wanted` being
+/// its resolved config; `threads` is the sweep's own. A saved run that cannot become the point
+/// (it differs in more than a `total_steps` it can be extended to exactly) is an error.
+fn status_of(run_dir: &Path, wanted: &config::RunConfig) -> Result<Status> {
+    let status = run_dir::status(run_dir, "sweep", wanted, &["threads"])?;
+    let Status::Refuse(refusal) = status else {
+        return Ok(status);
+    };
+    let d = run_dir.display();
+    Err(InputError::new(match refusal {
+        Refusal::Shorter { saved, wanted, .. } => format!(
+            "{d}: the saved run trained to total_steps = {saved} and the sweep asks for {wanted}; a sweep only extends runs: raise total_steps, or remove the directory to train it again"
+        ),
+        Refusal::Anneals { .. } => format!(
+            "{d}: the sweep changes total_steps of a run whose learning rate anneals (ppo.anneal_lr), so it cannot be extended exactly, or remove the directory to train it again"
+        ),
+        Refusal::Changed(changed) => format!(
+            "{d}: the saved run has other values of {} than the sweep sets now; restore the sweep's values, or remove the directory to train the point again",
+            changed.join(", ")
+        ),
+        Refusal::NoCheckpoint => format!(
+            "{d}: a run without a checkpoint to resume from; remove the directory to train it again"
+        ),
+    }))
 }
 
 /// `KEY=VALUE` as a directory-name part: path separators and odd characters become `_`.
@@ -303,7 +252,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
                 listing,
                 "{:>4}  {:<6}  {}  hra train {} --set {}",
                 p.index,
-                Status::of(&p.run_dir, wanted)?.name(),
+                status_of(&p.run_dir, wanted)?.name(),
                 p.run_dir.display(),
                 base.display(),
                 p.sets.join(" --set ")
@@ -331,7 +280,7 @@ fn run_points(
     let exe = std::env::current_exe().context("locating the hra binary")?;
     let todo: Vec<(&Point, Status)> = points
         .iter()
-        .map(|(p, wanted)| Ok((*p, Status::of(&p.run_dir, wanted)?)))
+        .map(|(p, wanted)| Ok((*p, status_of(&p.run_dir, wanted)?)))
         .collect::<Result<_>>()?;
     let multi = MultiProgress::new();
     if !bars {
@@ -357,7 +306,7 @@ fn run_points(
                     bar.enable_steady_tick(std::time::Duration::from_millis(250));
                     let result = match status {
                         Status::Done => Ok(()),
-                        _ => train_point(&exe, base, p, status, threads),
+                        _ => train_point(&exe, base, p, &status, threads),
                     };
                     bar.finish_and_clear();
                     multi.remove(&bar);
@@ -395,9 +344,9 @@ fn run_points(
 }
 
 /// One child `hra train` (or `--resume`), its output in `RUN_DIR/train.log`.
-fn train_point(exe: &Path, base: &Path, p: &Point, status: Status, threads: usize) -> Result<()> {
+fn train_point(exe: &Path, base: &Path, p: &Point, status: &Status, threads: usize) -> Result<()> {
     fs::create_dir_all(&p.run_dir).with_context(|| format!("creating {}", p.run_dir.display()))?;
-    let log_path = p.run_dir.join("train.log");
+    let log_path = run_dir::train_log(&p.run_dir);
     let log = File::options()
         .create(true)
         .append(true)
@@ -493,8 +442,8 @@ fn emit_slurm(
         "sweep": sweep,
         "points": points,
     });
-    super::train::write_atomic(&dir.join("sweep.sbatch"), script.as_bytes())?;
-    super::train::write_atomic(
+    run_dir::write_atomic(&dir.join("sweep.sbatch"), script.as_bytes())?;
+    run_dir::write_atomic(
         &dir.join("manifest.json"),
         serde_json::to_string_pretty(&manifest)
             .context("manifest")?

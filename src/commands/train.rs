@@ -17,9 +17,10 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use crate::config::{self, ResolvedFacts, ResolvedRun, RunConfig};
-use crate::flat_record::{self, FlatRecord};
+use crate::flat_record::FlatRecord;
+use crate::run_dir::{self, CsvFile, EvalRow, Refusal, Split, Status, checkpoint, keep_rows};
 use crate::tensorboard::EventWriter;
-use crate::{InputError, TrainingStopped, checkpoint};
+use crate::{InputError, TrainingStopped};
 
 /// Arguments of `hra train`.
 #[derive(clap::Args, Debug)]
@@ -42,136 +43,6 @@ pub struct Args {
     /// With --resume: accept --set changes to the saved config.
     #[arg(long, requires = "resume")]
     pub force: bool,
-}
-
-/// Writes `bytes` to `path` crash-safely: a temp file in the same directory, then rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-}
-
-/// A CSV file written one `#[derive(Serialize)]` row at a time ([`flat_record`]), flushed
-/// after every row; appended to if it exists (a resumed run), with the header written once.
-struct CsvFile {
-    writer: csv::Writer<File>,
-    columns: Option<Vec<String>>,
-    name: String,
-}
-
-impl CsvFile {
-    fn open(path: &Path) -> Result<Self> {
-        let existing = fs::read_to_string(path).ok();
-        let columns = existing
-            .as_deref()
-            .and_then(|t| t.lines().next())
-            .map(|h| h.split(',').map(String::from).collect::<Vec<_>>());
-        let file = fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .with_context(|| format!("opening {}", path.display()))?;
-        Ok(Self {
-            writer: csv::Writer::from_writer(file),
-            columns,
-            name: path.display().to_string(),
-        })
-    }
-
-    /// Writes `row` and returns its flattened cells (for TensorBoard).
-    fn write<T: serde::Serialize>(&mut self, row: &T) -> Result<FlatRecord> {
-        let row = flat_record::flatten(row).with_context(|| self.name.clone())?;
-        match &self.columns {
-            None => {
-                self.writer.write_record(&row.names)?;
-                self.columns = Some(row.names.clone());
-            }
-            Some(columns) => anyhow::ensure!(
-                *columns == row.names,
-                "{}: the columns differ from the file's header",
-                self.name
-            ),
-        }
-        self.writer.write_record(&row.cells)?;
-        self.writer
-            .flush()
-            .with_context(|| format!("flushing {}", self.name))?;
-        Ok(row)
-    }
-}
-
-/// Which levels an evaluation played.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-enum Split {
-    /// The run's training levels.
-    Train = 0,
-    /// Levels disjoint from them.
-    Test = 1,
-}
-
-/// One row of `eval.csv`: one evaluation of one split.
-#[derive(Debug, serde::Serialize)]
-struct EvalRow {
-    update: usize,
-    global_step: u64,
-    split: Split,
-    episodes: usize,
-    return_mean: f64,
-    return_std: f64,
-    /// Episodes that reached their goal; empty for environments with achievements (Crafter),
-    /// which report `crafter_score` and `success_<achievement>` instead.
-    success_rate: Option<f64>,
-    length_mean: f64,
-    /// `return_mean` normalised by the benchmark's constants (procgen's `(R − R_min) / (R_max −
-    /// R_min)`): a `normalized_return` column for such environments only.
-    #[serde(serialize_with = "normalized_return_column")]
-    normalized_return: Option<f64>,
-    #[serde(serialize_with = "AchievementRates::serialize_columns")]
-    achievements: Option<AchievementRates>,
-}
-
-/// The `normalized_return` column, present only for environments with a score range.
-fn normalized_return_column<S: serde::Serializer>(
-    value: &Option<f64>,
-    serializer: S,
-) -> Result<S::Ok, S::Error> {
-    use serde::ser::SerializeMap;
-    let mut map = serializer.serialize_map(Some(usize::from(value.is_some())))?;
-    if let Some(v) = value {
-        map.serialize_entry("normalized_return", v)?;
-    }
-    map.end()
-}
-
-impl EvalRow {
-    fn new(
-        m: &UpdateMetrics,
-        split: Split,
-        episodes: &[hra_envs::EpisodeStats],
-        achievement_names: Option<&'static [&'static str]>,
-        score_range: Option<hra_envs::procgen::ScoreRange>,
-    ) -> Self {
-        let returns: Vec<f64> = episodes.iter().map(|e| e.episode_return).collect();
-        let lengths: Vec<f64> = episodes.iter().map(|e| f64::from(e.length)).collect();
-        let k = episodes.len().max(1) as f64;
-        let return_mean = sample_stats::mean(&returns);
-        Self {
-            update: m.update,
-            global_step: m.global_step,
-            split,
-            episodes: episodes.len(),
-            return_mean,
-            return_std: sample_stats::std_dev(&returns),
-            success_rate: achievement_names
-                .is_none()
-                .then(|| episodes.iter().filter(|e| e.success()).count() as f64 / k),
-            length_mean: sample_stats::mean(&lengths),
-            normalized_return: score_range.map(|r| r.normalize(return_mean)),
-            achievements: achievement_names.map(|names| AchievementRates::of(names, episodes)),
-        }
-    }
 }
 
 /// Logs the numeric cells of a CSV row as TensorBoard scalars `PREFIX<column>` at `step` (empty
@@ -212,9 +83,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         println!("{resolved_json}");
         return Ok(ExitCode::SUCCESS);
     }
-    let procgen_assets = resolved.procgen_assets()?;
-    let resolved_json = serde_json::to_string_pretty(&resolved.record_with(procgen_assets))
-        .context("serialising the resolved config")?;
+    let record = resolved.record_with(resolved.procgen_assets()?);
     let cfg = &resolved.config;
 
     let run_dir = match &args.out {
@@ -227,7 +96,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
             PathBuf::from("runs").join(format!("{}-s{}-{secs}", cfg.name, cfg.seed))
         }
     };
-    if run_dir.join("metrics.csv").exists() {
+    if run_dir::metrics_csv(&run_dir).exists() {
         return Err(InputError::new(format!(
             "--out {}: this directory already holds a run (metrics.csv); choose another directory",
             run_dir.display()
@@ -236,7 +105,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     fs::create_dir_all(&run_dir)
         .with_context(|| format!("creating run directory {}", run_dir.display()))?;
     // The resolved run is saved before step 0 (docs/ARCHITECTURE.md, "Config and CLI").
-    write_atomic(&run_dir.join("config.json"), resolved_json.as_bytes())?;
+    run_dir::write_record(&run_dir, &record)?;
 
     // The whole run executes on a worker of its own compute pool (`threads`; 0 = one per core).
     // Burn's CPU backends split ops with rayon; from a thread outside the pool every split op is
@@ -251,26 +120,39 @@ pub fn run(args: Args) -> Result<ExitCode> {
 /// `hra train --resume RUN_DIR`: the saved run (with `--set` changes only under `--force`) from
 /// its newest checkpoint that reads back.
 fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
-    let record_path = run_dir.join("config.json");
-    let record = config::RunRecord::read(run_dir, "--resume")?;
+    let record = run_dir::read_record(run_dir, "--resume")?;
     let saved = serde_json::to_value(&record.run).context("serialising the saved config")?;
-    let mut value = saved.clone();
+    let mut value = saved;
     for set in sets {
         config::apply_set(&mut value, set)?;
     }
-    let changed = config::differing_paths(&saved, &value);
-    let cfg = config::from_value(value, &record_path.display().to_string())?;
-    let extends = config::extends_exactly(&changed, &cfg);
-    if !changed.is_empty() && !force && !extends {
-        let why = if changed == ["total_steps"] {
-            format!(
+    let cfg = config::from_value(value, &run_dir::config_json(run_dir).display().to_string())?;
+    let status = run_dir::status(run_dir, "--resume", &cfg, &[])?;
+    let changed = status.changed();
+    // A resume goes on into exactly the run trained to the new total from the start, shorter or
+    // longer, when only total_steps changed and the learning rate does not anneal.
+    let extends = matches!(
+        status,
+        Status::Extend(_) | Status::Refuse(Refusal::Shorter { exact: true, .. })
+    );
+    let why = match &status {
+        Status::Refuse(Refusal::Anneals { wanted } | Refusal::Shorter { wanted, .. })
+            if !extends =>
+        {
+            Some(format!(
                 "--set total_steps changes the learning-rate schedule (ppo.anneal_lr is true), so \
-                 the run would not be the one trained to {} steps from the start",
-                cfg.total_steps
-            )
-        } else {
-            format!("--set changes {} of the saved run", changed.join(", "))
-        };
+                 the run would not be the one trained to {wanted} steps from the start"
+            ))
+        }
+        Status::Refuse(Refusal::Changed(changed)) => Some(format!(
+            "--set changes {} of the saved run",
+            changed.join(", ")
+        )),
+        _ => None,
+    };
+    if let Some(why) = why
+        && !force
+    {
         return Err(InputError::new(format!(
             "--resume {}: {why}; add --force to resume with the change",
             run_dir.display(),
@@ -311,8 +193,7 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         return Ok(ExitCode::SUCCESS);
     }
     if !changed.is_empty() {
-        let json = serde_json::to_string_pretty(&now).context("config.json")?;
-        write_atomic(&record_path, json.as_bytes())?;
+        run_dir::write_record(run_dir, &now)?;
     }
     if extends {
         println!(
@@ -327,14 +208,14 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         checkpoint.state.update
     );
     // Rows written after the checkpoint are dropped: the resumed run writes them again.
-    keep_rows(&run_dir.join("metrics.csv"), |update| {
+    keep_rows(&run_dir::metrics_csv(run_dir), |update| {
         update <= checkpoint.state.update
     })?;
     // An evaluation at the checkpoint's update off the `eval.interval` schedule is the one forced
     // after the saved run's last update: an extended run drops it, as the run trained to the new
     // total never made it. Earlier rows are kept whatever the schedule says now.
     let (at, interval) = (checkpoint.state.update, resolved.config.eval.interval);
-    keep_rows(&run_dir.join("eval.csv"), |update| {
+    keep_rows(&run_dir::eval_csv(run_dir), |update| {
         update < at || (update == at && interval > 0 && update % interval == 0)
     })?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -342,23 +223,6 @@ fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
         .build()
         .context("configuring the compute thread pool")?;
     pool.install(|| train_in_pool(resolved, run_dir, Some(checkpoint)))
-}
-
-/// Rewrites the CSV at `path` (if it exists) keeping the header and the complete rows whose
-/// first column, the update, satisfies `keep`.
-fn keep_rows(path: &Path, keep: impl Fn(usize) -> bool) -> Result<()> {
-    let Ok(text) = fs::read_to_string(path) else {
-        return Ok(());
-    };
-    let mut out = String::with_capacity(text.len());
-    for (i, line) in text.split_inclusive('\n').enumerate() {
-        let complete = line.ends_with('\n');
-        let update = line.split(',').next().and_then(|u| u.parse::<usize>().ok());
-        if complete && (i == 0 || update.is_some_and(&keep)) {
-            out.push_str(line);
-        }
-    }
-    write_atomic(path, out.as_bytes())
 }
 
 /// summary.json's `training_episodes`: Crafter's own score protocol, each achievement's success
@@ -392,10 +256,10 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
     let total = trainer.total_updates();
     let steps_total = (total * cfg.ppo.batch_size()) as u64;
 
-    let mut csv = CsvFile::open(&run_dir.join("metrics.csv"))?;
-    let mut eval_csv = CsvFile::open(&run_dir.join("eval.csv"))?;
+    let mut csv = CsvFile::open(&run_dir::metrics_csv(run_dir))?;
+    let mut eval_csv = CsvFile::open(&run_dir::eval_csv(run_dir))?;
     let mut tensorboard = if cfg.log.tensorboard {
-        let mut writer = EventWriter::create(&run_dir.join("tb"))?;
+        let mut writer = EventWriter::create(&run_dir::tensorboard_dir(run_dir))?;
         if let Some(c) = &from {
             // TensorBoard drops what the interrupted process logged after the checkpoint.
             writer.restart(c.state.global_step as i64 + 1)?;
@@ -476,7 +340,7 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
                 };
                 let episodes =
                     hra_ppo::evaluate(&policy, trainer.device(), &spec).context("evaluating")?;
-                let row = EvalRow::new(&m, split, &episodes, achievement_names, score_range);
+                let row = EvalRow::new(m.update, m.global_step, split, &episodes, achievement_names, score_range);
                 let cells = eval_csv.write(&row)?;
                 if let Some(tb) = &mut tensorboard {
                     let prefix = match split {
@@ -553,9 +417,9 @@ fn train_in_pool(run: ResolvedRun, run_dir: &Path, from: Option<Checkpoint>) -> 
         summary["procgen_assets"] = json!(hash);
     }
     let text = serde_json::to_string_pretty(&summary).context("serialising summary.json")?;
-    write_atomic(&run_dir.join("summary.json"), text.as_bytes())?;
+    run_dir::write_atomic(&run_dir::summary_json(run_dir), text.as_bytes())?;
     // The curves are for people; a run whose training succeeded does not fail over a picture.
-    if let Err(e) = crate::commands::plot::write_run_curves(run_dir) {
+    if let Err(e) = run_dir::write_run_curves(run_dir) {
         eprintln!("warning: curves.png was not drawn: {e:#}");
     }
     println!(

@@ -1,0 +1,270 @@
+//! What a run directory needs next, given the config a command wants there: the one decision
+//! behind `hra sweep` (train, resume, extend or skip each point) and `hra train --resume` (go on,
+//! or refuse a change to the saved config).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use super::{checkpoint, config_json, metrics_csv, read_record, summary_json};
+use crate::config::{self, RunConfig};
+
+/// What the run directory needs for the wanted config ([`status()`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Status {
+    /// Not started (no run record, no rows): trained from the start.
+    New,
+    /// Interrupted (a checkpoint, no summary), same config: resumed.
+    Resume,
+    /// Only `total_steps` grew, and nothing else in the run depends on it (the learning rate
+    /// does not anneal, [`extends_exactly`]): resumed to this many steps, finished or
+    /// not, it becomes exactly the run trained that long from the start (docs/runs.md,
+    /// "Extending a run").
+    Extend(u64),
+    /// Finished (`summary.json`), same config: nothing to do.
+    Done,
+    /// The saved run cannot become the wanted one.
+    Refuse(Refusal),
+}
+
+/// Why a run directory cannot become the wanted run. Each command words it for its own
+/// arguments (a sweep file, `--set`) and its own way out (`--force`, removing the directory).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Refusal {
+    /// Fewer steps than the saved run trained to (nothing else changed): no extension. With
+    /// `exact` (the rate does not anneal) the shorter run is still the one trained that long
+    /// from the start, so `--resume` may shorten a run where a sweep, which only extends, may not.
+    Shorter {
+        /// The saved run's `total_steps`.
+        saved: u64,
+        /// The wanted one.
+        wanted: u64,
+        /// Whether nothing else depends on `total_steps` (`extends_exactly`).
+        exact: bool,
+    },
+    /// More steps while the learning rate anneals over them (`ppo.anneal_lr`), so the saved run
+    /// is not the first part of the wanted one.
+    Anneals {
+        /// The wanted `total_steps`.
+        wanted: u64,
+    },
+    /// Other fields changed (dotted paths).
+    Changed(Vec<String>),
+    /// Rows but no checkpoint: nothing to resume from.
+    NoCheckpoint,
+}
+
+impl Status {
+    /// The fields (dotted paths) where the saved config differs from the wanted one.
+    pub fn changed(&self) -> Vec<String> {
+        match self {
+            Status::Extend(_)
+            | Status::Refuse(Refusal::Shorter { .. } | Refusal::Anneals { .. }) => {
+                vec!["total_steps".into()]
+            }
+            Status::Refuse(Refusal::Changed(paths)) => paths.clone(),
+            Status::New | Status::Resume | Status::Done | Status::Refuse(Refusal::NoCheckpoint) => {
+                Vec::new()
+            }
+        }
+    }
+
+    /// The status as `hra sweep --dry-run` lists it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Status::New => "new",
+            Status::Resume => "resume",
+            Status::Extend(_) => "extend",
+            Status::Done => "done",
+            Status::Refuse(_) => "refuse",
+        }
+    }
+}
+
+/// What the run directory `run_dir` needs to become the run `wanted` trains, comparing its saved
+/// config with `wanted` but for the fields in `free` (those the caller sets itself, as a sweep
+/// sets `threads`); `flag` names the argument that pointed here, for a record that cannot be
+/// read. A changed config decides first (extend or refuse), then `summary.json` (done), a
+/// checkpoint (resume), rows without one (refuse), nothing (new).
+///
+/// # Errors
+/// An [`crate::InputError`] for an unreadable run record.
+pub fn status(run_dir: &Path, flag: &str, wanted: &RunConfig, free: &[&str]) -> Result<Status> {
+    if config_json(run_dir).exists() {
+        let record = read_record(run_dir, flag)?;
+        let changed: Vec<String> = config::differing_paths(
+            &serde_json::to_value(&record.run).context("serialising the saved config")?,
+            &serde_json::to_value(wanted).context("serialising the wanted config")?,
+        )
+        .into_iter()
+        .filter(|path| !free.contains(&path.as_str()))
+        .collect();
+        if changed == ["total_steps"] {
+            let (saved, steps) = (record.run.total_steps, wanted.total_steps);
+            let exact = extends_exactly(&changed, wanted);
+            return Ok(match (steps > saved, exact) {
+                (true, true) => Status::Extend(steps),
+                (true, false) => Status::Refuse(Refusal::Anneals { wanted: steps }),
+                (false, _) => Status::Refuse(Refusal::Shorter {
+                    saved,
+                    wanted: steps,
+                    exact,
+                }),
+            });
+        }
+        if !changed.is_empty() {
+            return Ok(Status::Refuse(Refusal::Changed(changed)));
+        }
+    }
+    if summary_json(run_dir).exists() {
+        return Ok(Status::Done);
+    }
+    if !checkpoint::list(run_dir)?.is_empty() {
+        return Ok(Status::Resume);
+    }
+    if metrics_csv(run_dir).exists() {
+        return Ok(Status::Refuse(Refusal::NoCheckpoint));
+    }
+    Ok(Status::New)
+}
+
+/// Whether a run whose config changed only at `changed` (dotted paths, from
+/// [`config::differing_paths`]) goes on into exactly the run `now` trains from the start: only
+/// `total_steps` changed and nothing else depends on it, i.e. the learning rate does not anneal
+/// (docs/runs.md, "Extending a run").
+fn extends_exactly(changed: &[String], now: &RunConfig) -> bool {
+    changed == ["total_steps"] && !now.ppo.anneal_lr
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run_dir::write_record;
+
+    /// A run directory holding the record of the MultiRoom preset (`anneal_lr` as given), and
+    /// that config.
+    fn saved_run(name: &str, anneal_lr: bool) -> (std::path::PathBuf, RunConfig) {
+        let dir = std::env::temp_dir().join(format!("hra-status-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("dir");
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/minigrid-multiroom.json");
+        let value = config::load_value(&file, &[]).expect("config");
+        let mut cfg = config::from_value(value, "config").expect("valid");
+        cfg.ppo.anneal_lr = anneal_lr;
+        let run = cfg.resolve().expect("resolves");
+        write_record(&dir, &run.record()).expect("record");
+        (dir, run.config)
+    }
+
+    fn touch(path: &Path) {
+        std::fs::create_dir_all(path.parent().expect("parent")).expect("dir");
+        std::fs::write(path, "").expect("write");
+    }
+
+    #[test]
+    fn a_directory_without_a_record_is_new() {
+        let dir = std::env::temp_dir().join(format!("hra-status-{}-new", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let (_, cfg) = saved_run("new-cfg", false);
+        assert_eq!(
+            status(&dir, "sweep", &cfg, &[]).expect("status"),
+            Status::New
+        );
+        std::fs::create_dir_all(&dir).expect("dir");
+        assert_eq!(
+            status(&dir, "sweep", &cfg, &[]).expect("status"),
+            Status::New
+        );
+    }
+
+    #[test]
+    fn the_same_config_is_done_resumed_or_refused_by_what_the_directory_holds() {
+        let (dir, cfg) = saved_run("same", true);
+        assert_eq!(
+            status(&dir, "sweep", &cfg, &[]).expect("status"),
+            Status::New
+        );
+        touch(&metrics_csv(&dir));
+        assert_eq!(
+            status(&dir, "sweep", &cfg, &[]).expect("status"),
+            Status::Refuse(Refusal::NoCheckpoint)
+        );
+        touch(&checkpoint::dir_of(&dir).join(checkpoint::file_name(3)));
+        assert_eq!(
+            status(&dir, "sweep", &cfg, &[]).expect("status"),
+            Status::Resume
+        );
+        touch(&summary_json(&dir));
+        let done = status(&dir, "sweep", &cfg, &[]).expect("status");
+        assert_eq!(done, Status::Done);
+        assert!(done.changed().is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn more_steps_extend_a_run_finished_or_not_unless_the_rate_anneals() {
+        for anneal_lr in [false, true] {
+            let (dir, cfg) = saved_run(&format!("steps-{anneal_lr}"), anneal_lr);
+            touch(&summary_json(&dir));
+            let steps = |total_steps| RunConfig {
+                total_steps,
+                ..cfg.clone()
+            };
+            let (saved, more, fewer) = (cfg.total_steps, cfg.total_steps * 2, cfg.total_steps / 2);
+            let longer = status(&dir, "sweep", &steps(more), &[]).expect("status");
+            assert_eq!(longer.changed(), ["total_steps"]);
+            let want = if anneal_lr {
+                Status::Refuse(Refusal::Anneals { wanted: more })
+            } else {
+                Status::Extend(more)
+            };
+            assert_eq!(longer, want, "anneal_lr = {anneal_lr}");
+            assert_eq!(
+                status(&dir, "sweep", &steps(fewer), &[]).expect("status"),
+                Status::Refuse(Refusal::Shorter {
+                    saved,
+                    wanted: fewer,
+                    exact: !anneal_lr
+                })
+            );
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
+
+    #[test]
+    fn other_changes_are_refused_but_for_the_free_fields() {
+        let (dir, cfg) = saved_run("changed", false);
+        let mut other = cfg.clone();
+        other.ppo.learning_rate *= 2.0;
+        other.threads += 1;
+        let refused = status(&dir, "sweep", &other, &[]).expect("status");
+        let mut changed = refused.changed();
+        changed.sort();
+        assert_eq!(changed, ["ppo.learning_rate", "threads"]);
+        assert!(matches!(refused, Status::Refuse(Refusal::Changed(_))));
+        let mut threads = cfg.clone();
+        threads.threads += 1;
+        assert_eq!(
+            status(&dir, "sweep", &threads, &["threads"]).expect("status"),
+            Status::New
+        );
+        // Longer, on another thread count: still an extension for a caller that sets threads.
+        threads.total_steps *= 2;
+        assert_eq!(
+            status(&dir, "sweep", &threads, &["threads"]).expect("status"),
+            Status::Extend(threads.total_steps)
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn an_unreadable_record_names_the_flag() {
+        let dir = std::env::temp_dir().join(format!("hra-status-{}-bad", std::process::id()));
+        let (_, cfg) = saved_run("bad-cfg", false);
+        touch(&config_json(&dir));
+        let e = status(&dir, "sweep", &cfg, &[]).expect_err("not a record");
+        assert!(e.downcast_ref::<crate::InputError>().is_some());
+        assert!(e.to_string().contains("not a run record"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
