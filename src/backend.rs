@@ -56,6 +56,18 @@ impl Backend {
     }
 }
 
+/// The compute pool a command's network work runs in: `threads` rayon workers (0 = one per
+/// core). Burn's CPU backends split ops with rayon; from a thread outside the pool every split op
+/// is a cross-thread hand-off, and with the pool installed the caller is worker 0 and works too,
+/// so `hra train`, `hra eval` and `hra bench` run their whole work inside `pool.install`.
+pub fn compute_pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
+    use anyhow::Context as _;
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("configuring the compute thread pool")
+}
+
 impl std::fmt::Display for Backend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

@@ -9,6 +9,7 @@ mod backend;
 mod commands;
 mod config;
 mod episode_gif;
+mod evaluation;
 mod flat_record;
 mod input_error;
 mod plot;

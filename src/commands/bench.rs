@@ -123,10 +123,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         heads: settings.heads,
         batch,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(settings.threads)
-        .build()
-        .context("configuring the compute thread pool")?;
+    let pool = backend::compute_pool(settings.threads)?;
     let bad_net = |e: hra_nets::NetError| InputError::new(format!("--net {}: {e}", settings.net));
     let (seconds, phases, parameters) = pool.install(|| -> Result<_> {
         Ok(match name {

@@ -12,13 +12,13 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use hra_core::sample_stats::{self, Histogram};
 use hra_envs::{AchievementRates, EpisodeStats, LevelSampler, LevelSplit};
-use hra_ppo::{EvalMoment, EvalSpec};
+use hra_ppo::EvalMoment;
 use serde::Serialize;
 
 use crate::backend::{self, Backend};
 use crate::episode_gif::GifRecorder;
-use crate::InputError;
 use crate::run_dir::{self, checkpoint};
+use crate::{InputError, evaluation};
 
 /// Bootstrap resamples behind `return_ci95`.
 const BOOTSTRAP_REPS: usize = 10_000;
@@ -267,20 +267,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let device = backend::device(cfg.backend).map_err(InputError::new)?;
     let policy = hra_ppo::load_policy(&resolved.trainer, &checkpoint.model, &device)
         .map_err(|e| InputError::new(format!("{}: {e}", checkpoint_path.display())))?;
-    let spec = EvalSpec {
-        env_id: cfg.env.id.clone(),
-        obs: cfg.env.obs,
-        art: cfg.env.art,
-        levels,
-        episodes,
-        num_envs: cfg.ppo.num_envs,
-        greedy: args.greedy,
-        seed: args.seed,
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(cfg.threads)
-        .build()
-        .context("configuring the compute thread pool")?;
+    let spec = evaluation::spec(cfg, levels, episodes, args.greedy, args.seed);
+    let pool = backend::compute_pool(cfg.threads)?;
     let mut gif = args.gif.as_deref().map(|path| GifWatch::new(path, &args));
     let played = pool.install(|| {
         hra_ppo::evaluate_observed(&policy, &device, &spec, |moment| {

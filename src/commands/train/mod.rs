@@ -1,0 +1,187 @@
+//! `hra train CONFIG [--set path=value]… [--out DIR]` and `hra train --resume DIR`: resolve the
+//! config (here), write it into the run directory, then the run loop ([`run_loop()`]): train with a
+//! progress display, evaluating and checkpointing as the [`Schedule`] says, and write through
+//! one sink (`sink::Outputs`) `metrics.csv` (one row per update), `eval.csv`, TensorBoard events
+//! (with `log.tensorboard`), `summary.json` and `curves.png` (docs/runs.md).
+
+mod run_loop;
+mod schedule;
+mod sink;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result};
+
+use self::run_loop::run_loop;
+use self::schedule::Schedule;
+use crate::config::{self, ResolvedFacts, RunConfig};
+use crate::run_dir::{self, Refusal, Status, checkpoint};
+use crate::{InputError, backend};
+
+/// Arguments of `hra train`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Run config (JSON), e.g. configs/minigrid-multiroom.json (not with --resume).
+    #[arg(required_unless_present = "resume")]
+    pub config: Option<PathBuf>,
+    /// Override a field: --set ppo.learning_rate=3e-4 --set advantage.mode=hra-hyp (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub sets: Vec<String>,
+    /// Run directory (default: runs/NAME-sSEED-UNIXTIME).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Resolve and check the config, print it, and exit without training.
+    #[arg(long)]
+    pub check: bool,
+    /// Continue the run in RUN_DIR from its latest good checkpoint.
+    #[arg(long, value_name = "RUN_DIR", conflicts_with_all = ["config", "out", "check"])]
+    pub resume: Option<PathBuf>,
+    /// With --resume: accept --set changes to the saved config.
+    #[arg(long, requires = "resume")]
+    pub force: bool,
+}
+
+/// Runs `hra train`.
+pub fn run(args: Args) -> Result<ExitCode> {
+    if let Some(run_dir) = &args.resume {
+        return resume(run_dir, &args.sets, args.force);
+    }
+    let path = args
+        .config
+        .as_deref()
+        .context("a config file is required")?;
+    let origin = path.display().to_string();
+    let value = config::load_value(path, &args.sets)?;
+    let cfg: RunConfig = config::from_value(value, &origin)?;
+    let resolved = cfg.resolve()?;
+    if args.check {
+        let resolved_json = serde_json::to_string_pretty(&resolved.record())
+            .context("serialising the resolved config")?;
+        println!("{resolved_json}");
+        return Ok(ExitCode::SUCCESS);
+    }
+    let record = resolved.record_with(resolved.procgen_assets()?);
+    let cfg = &resolved.config;
+
+    let run_dir = match &args.out {
+        Some(dir) => dir.clone(),
+        None => {
+            let secs = SystemTime::now()
+                .duration_since(UNIX_EPOCH)
+                .map(|d| d.as_secs())
+                .unwrap_or(0);
+            PathBuf::from("runs").join(format!("{}-s{}-{secs}", cfg.name, cfg.seed))
+        }
+    };
+    if run_dir::metrics_csv(&run_dir).exists() {
+        return Err(InputError::new(format!(
+            "--out {}: this directory already holds a run (metrics.csv); choose another directory",
+            run_dir.display()
+        )));
+    }
+    fs::create_dir_all(&run_dir)
+        .with_context(|| format!("creating run directory {}", run_dir.display()))?;
+    // The resolved run is saved before step 0 (docs/ARCHITECTURE.md, "Config and CLI").
+    run_dir::write_record(&run_dir, &record)?;
+
+    backend::compute_pool(cfg.threads)?.install(|| run_loop(resolved, &run_dir, None))
+}
+
+/// `hra train --resume RUN_DIR`: the saved run (with `--set` changes only under `--force`) from
+/// its newest checkpoint that reads back.
+fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
+    let record = run_dir::read_record(run_dir, "--resume")?;
+    let saved = serde_json::to_value(&record.run).context("serialising the saved config")?;
+    let mut value = saved;
+    for set in sets {
+        config::apply_set(&mut value, set)?;
+    }
+    let cfg = config::from_value(value, &run_dir::config_json(run_dir).display().to_string())?;
+    let status = run_dir::status(run_dir, "--resume", &cfg, &[])?;
+    let changed = status.changed();
+    // A resume goes on into exactly the run trained to the new total from the start, shorter or
+    // longer, when only total_steps changed and the learning rate does not anneal.
+    let extends = matches!(
+        status,
+        Status::Extend(_) | Status::Refuse(Refusal::Shorter { exact: true, .. })
+    );
+    let why = match &status {
+        Status::Refuse(Refusal::Anneals { wanted } | Refusal::Shorter { wanted, .. })
+            if !extends =>
+        {
+            Some(format!(
+                "--set total_steps changes the learning-rate schedule (ppo.anneal_lr is true), so \
+                 the run would not be the one trained to {wanted} steps from the start"
+            ))
+        }
+        Status::Refuse(Refusal::Changed(changed)) => Some(format!(
+            "--set changes {} of the saved run",
+            changed.join(", ")
+        )),
+        _ => None,
+    };
+    if let Some(why) = why
+        && !force
+    {
+        return Err(InputError::new(format!(
+            "--resume {}: {why}; add --force to resume with the change",
+            run_dir.display(),
+        )));
+    }
+    let resolved = cfg.resolve()?;
+    let now = resolved.record_with(resolved.procgen_assets()?);
+    // The saved facts as this hra resolves them, but for the version and (when --set changed the
+    // config, e.g. extended the run) the number of updates, which total_steps sets.
+    let same_resolution = ResolvedFacts {
+        hra_version: record.resolved.hra_version.clone(),
+        updates: if changed.is_empty() {
+            now.resolved.updates
+        } else {
+            record.resolved.updates
+        },
+        ..now.resolved.clone()
+    } == record.resolved;
+    if !same_resolution && !force {
+        return Err(InputError::new(format!(
+            "--resume {}: this hra resolves the saved config differently from the hra that wrote it; add --force to resume anyway",
+            run_dir.display()
+        )));
+    }
+    let Some((checkpoint, path)) = checkpoint::latest_good(run_dir)? else {
+        return Err(InputError::new(format!(
+            "--resume {}: no readable checkpoint in {}",
+            run_dir.display(),
+            checkpoint::dir_of(run_dir).display()
+        )));
+    };
+    let total = resolved.trainer.total_updates();
+    if checkpoint.state.update >= total {
+        println!(
+            "the run in {} is finished ({total} of {total} updates)",
+            run_dir.display()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    if !changed.is_empty() {
+        run_dir::write_record(run_dir, &now)?;
+    }
+    if extends {
+        println!(
+            "total_steps {} -> {}: the run goes on to {total} updates (the learning rate does not anneal, so this is the run trained to {} from the start)",
+            record.run.total_steps, resolved.config.total_steps, resolved.config.total_steps
+        );
+    }
+    println!(
+        "resuming {} from {} (update {} of {total})",
+        run_dir.display(),
+        path.display(),
+        checkpoint.state.update
+    );
+    // Rows written after the checkpoint are dropped: the resumed run writes them again.
+    Schedule::new(&resolved.config, total).trim_for_resume(run_dir, checkpoint.state.update)?;
+    backend::compute_pool(resolved.config.threads)?
+        .install(|| run_loop(resolved, run_dir, Some(checkpoint)))
+}

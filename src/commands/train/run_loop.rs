@@ -1,0 +1,92 @@
+//! The run loop of `hra train` once the run directory exists: build the trainer, then update,
+//! evaluate and checkpoint as the [`Schedule`] says, handing every output to [`Outputs`].
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use hra_ppo::{Checkpoint, PpoError, Trainer};
+
+use super::schedule::Schedule;
+use super::sink::{Outputs, RunFacts};
+use crate::config::ResolvedRun;
+use crate::run_dir::{EvalRow, Split, checkpoint};
+use crate::{InputError, TrainingStopped, evaluation};
+
+/// Trains `run` in `run_dir` from the start or `from` a checkpoint to its last update.
+pub(super) fn run_loop(
+    run: ResolvedRun,
+    run_dir: &Path,
+    from: Option<Checkpoint>,
+) -> Result<ExitCode> {
+    let ResolvedRun {
+        config: cfg,
+        vec_env,
+        trainer,
+    } = run;
+    let heads = trainer.heads().clone();
+    let device = crate::backend::device(cfg.backend).map_err(InputError::new)?;
+    let venv = hra_envs::VecEnv::new(&vec_env).context("building the environments")?;
+    let mut trainer = match &from {
+        None => Trainer::new(trainer, venv, device),
+        Some(c) => Trainer::resume(trainer, venv, device, c),
+    }
+    .map_err(|e| InputError::new(format!("{e}")))?;
+    let total = trainer.total_updates();
+    let schedule = Schedule::new(&cfg, total);
+    let mut outputs = Outputs::open(run_dir, &cfg, &heads, total, from.as_ref())?;
+    let train_levels = vec_env.levels;
+    let achievement_names = hra_envs::achievement_names(&cfg.env.id);
+    let score_range = hra_envs::score_range(&cfg.env.id);
+
+    while trainer.updates_done() < total {
+        let m = match trainer.update() {
+            Ok(m) => m,
+            Err(e @ PpoError::NonFinite { .. }) => {
+                let kept = match checkpoint::list(run_dir)?.first() {
+                    Some((_, path)) => format!("its last checkpoint is kept: {}", path.display()),
+                    None => "no checkpoint was written yet".into(),
+                };
+                return Err(anyhow::Error::new(TrainingStopped(format!(
+                    "{e}; the run stopped, {kept}"
+                ))));
+            }
+            Err(e) => return Err(e).context("training update"),
+        };
+        outputs.update(&m)?;
+        if schedule.evaluates_after(m.update) {
+            let policy = trainer.policy();
+            for (split, levels) in [
+                (Split::Train, train_levels),
+                (Split::Test, train_levels.complement()),
+            ] {
+                let seed = hra_envs::profile::derive_seed(cfg.seed, m.update as u64, split as u64);
+                let spec = evaluation::spec(&cfg, levels, cfg.eval.episodes, cfg.eval.greedy, seed);
+                let episodes =
+                    hra_ppo::evaluate(&policy, trainer.device(), &spec).context("evaluating")?;
+                let row = EvalRow::new(
+                    m.update,
+                    m.global_step,
+                    split,
+                    &episodes,
+                    achievement_names,
+                    score_range,
+                );
+                outputs.evaluation(&m, split, &row)?;
+            }
+        }
+        if schedule.checkpoints_after(m.update) {
+            let c = trainer.checkpoint().context("taking a checkpoint")?;
+            checkpoint::write(run_dir, &c)?;
+            checkpoint::prune(run_dir, cfg.checkpoint.keep)?;
+        }
+        outputs.end_update(m)?;
+    }
+    outputs.finish(RunFacts {
+        cfg: &cfg,
+        heads: &heads,
+        parameters: trainer.model().num_params(),
+        training_achievements: trainer.training_achievements(),
+    })?;
+    Ok(ExitCode::SUCCESS)
+}
