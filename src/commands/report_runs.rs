@@ -195,7 +195,7 @@ fn read_run(dir: &Path, label_with: &[String], metric: &str, over: Over) -> Resu
     let seed = identity.seed().map_err(word)?;
     let score = match over {
         Over::Test => run_dir::last_test_score(dir, metric)?,
-        Over::Training => training_score(dir, metric)?,
+        Over::Training => run_dir::training_score(dir, metric)?,
     };
     let mut label = format!("{algo}/{mode}");
     if mode == "hra-hyp" {
@@ -258,40 +258,6 @@ fn identity_error(dir: &Path, e: IdentityError) -> anyhow::Error {
             format!("{d}/config.json: {field} is not a whole number")
         }
     })
-}
-
-/// A run directory's JSON file; `fix` says what to do when it cannot be read.
-fn read_json(path: &Path, fix: &str) -> Result<Value> {
-    let p = path.display();
-    let text = fs::read_to_string(path)
-        .map_err(|e| InputError::new(format!("{p}: cannot read ({e}); {fix}")))?;
-    serde_json::from_str(&text).map_err(|e| InputError::new(format!("{p}: not valid JSON ({e})")))
-}
-
-/// The `metric` field of `DIR/summary.json`'s `training_episodes` (every training episode).
-fn training_score(dir: &Path, metric: &str) -> Result<f64> {
-    let path = run_dir::summary_json(dir);
-    let p = path.display();
-    let summary = read_json(
-        &path,
-        "--over training scores finished runs (hra train writes summary.json at the end)",
-    )?;
-    let Some(training) = summary.get("training_episodes").and_then(Value::as_object) else {
-        return Err(InputError::new(format!(
-            "{p}: no training_episodes (only environments with achievements, e.g. Crafter, count every training episode); use --over test"
-        )));
-    };
-    training
-        .get(metric)
-        .and_then(Value::as_f64)
-        .filter(|v| v.is_finite())
-        .ok_or_else(|| {
-            let names: Vec<&str> = training.keys().map(String::as_str).collect();
-            InputError::new(format!(
-                "--metric {metric}: {p}'s training_episodes has no such number; pick one of {}",
-                names.join(", ")
-            ))
-        })
 }
 
 /// Runs grouped by label (in order of first appearance) into `[run][task]` matrices.

@@ -8,7 +8,7 @@
 //! | `metrics.csv` | [`MetricsRow`], written with [`CsvFile`] |
 //! | `eval.csv` | [`EvalRow`] and [`Split`]; read by [`read_curves`] and [`last_test_score`] |
 //! | `checkpoints/update-NNNNNN.ckpt` | [`checkpoint`] |
-//! | `summary.json` | [`summary_json`] |
+//! | `summary.json` | [`write_summary`]; its `training_episodes`: [`training_episodes`], read by [`training_score`] |
 //! | `curves.png` | [`write_run_curves`] |
 //! | `tb/` | [`tensorboard_dir`] (the events themselves: `crate::tensorboard`) |
 //! | `train.log` | [`train_log`] (a sweep's runs) |
@@ -22,6 +22,7 @@ mod curves;
 mod eval_csv;
 mod record;
 mod status;
+mod summary;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -33,6 +34,7 @@ pub use curves::{group_runs, read_curves, write_run_curves};
 pub use eval_csv::{EvalRow, Split, last_test_score};
 pub use record::{IdentityError, RunIdentity, read_record, reading_letter, write_record};
 pub use status::{Refusal, Status, status};
+pub use summary::{training_episodes, training_score, write_summary};
 
 /// One row of `metrics.csv`: the trainer's metrics of one update, flattened by
 /// [`crate::flat_record`] (docs/runs.md lists the columns).

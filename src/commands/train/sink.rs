@@ -171,8 +171,7 @@ impl Outputs {
             return Ok(());
         };
         let summary = summary(&facts, last, wall, &self.times)?;
-        let text = serde_json::to_string_pretty(&summary).context("serialising summary.json")?;
-        run_dir::write_atomic(&run_dir::summary_json(&self.run_dir), text.as_bytes())?;
+        run_dir::write_summary(&self.run_dir, &summary)?;
         // The curves are for people; a run whose training succeeded does not fail over a picture.
         if let Err(e) = run_dir::write_run_curves(&self.run_dir) {
             eprintln!("warning: curves.png was not drawn: {e:#}");
@@ -225,24 +224,12 @@ fn summary(
         },
     });
     if let Some(rates) = &facts.training_achievements {
-        summary["training_episodes"] = training_episodes(rates, last.episodes)?;
+        summary["training_episodes"] = run_dir::training_episodes(rates, last.episodes)?;
     }
     if let Some(hash) = config::art_assets(cfg.env.art)? {
         summary["procgen_assets"] = json!(hash);
     }
     Ok(summary)
-}
-
-/// summary.json's `training_episodes`: Crafter's own score protocol, each achievement's success
-/// rate over every training episode of the run and their Crafter score (crafter.md §14), with the
-/// columns named as in eval.csv (`crafter_score`, `success_<achievement>`, percent) so that
-/// `hra report --over training` scores the same `--metric` names.
-fn training_episodes(rates: &AchievementRates, episodes: u64) -> Result<serde_json::Value> {
-    let mut value =
-        AchievementRates::serialize_columns(&Some(rates.clone()), serde_json::value::Serializer)
-            .context("serialising the training episodes' achievements")?;
-    value["episodes"] = json!(episodes);
-    Ok(value)
 }
 
 /// Logs the numeric cells of a CSV row as TensorBoard scalars `PREFIX<column>` at `step` (empty
