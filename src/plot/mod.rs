@@ -3,7 +3,7 @@
 //!
 //! The functions here take data that is already read and parsed ([`CurveGroup`], bin edges and
 //! counts), so every command that has such data (`hra plot`, the trainer's `curves.png`, `hra
-//! eval`) draws it the same way. Reading run directories is `commands::plot`'s job.
+//! eval`) draws it the same way. Reading run directories is `run_dir::read_curves`'s job.
 //!
 //! Conventions of every figure:
 //!
