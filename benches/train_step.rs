@@ -1,5 +1,6 @@
-//! Training-step throughput (samples/s) per CPU backend: forward, PPO loss, backward, global
-//! clipping, Adam step, loss read (the "train" row of burn.md §5.2), with the time split into
+//! Training-step throughput (samples/s) per CPU backend: the trainer's own minibatch step
+//! ([`hra_ppo::PpoStep`] with the default run's coefficients: forward, PPO loss, statistics read,
+//! backward, global clipping, Adam; the "train" row of burn.md §5.2), with the time split into
 //! those phases (flex and ndarray are synchronous, so host timers measure the work).
 //!
 //! Cases: the IMPALA trunk at batch 256 on 7×7×3 and 64×64×3 (15 actions, 5 heads; the issue's
@@ -17,15 +18,16 @@ mod allocator;
 
 use burn::prelude::*;
 use hra_nets::{Arch, NetConfig};
+use hra_ppo::PpoConfig;
 use hra_ppo::throughput::{StepPhases, TrainStep, Workload, time_blocks};
 
 /// Times the training step of `workload` for `secs` (after one untimed step), prints samples/s
 /// and the phase split, and returns samples/s. The same code as `hra bench train-step`.
 fn bench(label: &str, workload: &Workload, device: Device, secs: f64) -> f64 {
-    let mut step = TrainStep::new(workload, &device).expect("net");
+    let mut step = TrainStep::new(workload, &PpoConfig::default(), &device).expect("net");
     let mut phases = StepPhases::default();
-    step.run(&mut StepPhases::default());
-    let per_step = time_blocks(0, 1, secs, || step.run(&mut phases))[0];
+    step.run(&mut StepPhases::default()).expect("finite");
+    let per_step = time_blocks(0, 1, secs, || step.run(&mut phases).expect("finite"))[0];
     let total = phases.total_s();
     let pct = |t: f64| 100.0 * t / total;
     let samples_per_s = workload.batch as f64 / per_step;

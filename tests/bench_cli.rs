@@ -154,3 +154,98 @@ fn bad_arguments_name_the_flag() {
         assert!(err.contains(needle), "{err}");
     }
 }
+
+/// `train-step --config FILE` trains with that run config's `ppo` coefficients, read as
+/// `hra train` reads it: a good config runs and is named in the report, coefficients that make
+/// the network diverge stop the bench, and a bad field exits 2 with one line naming it.
+#[test]
+fn train_step_takes_the_coefficients_of_a_config() {
+    let good = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/configs/minigrid-multiroom.json"
+    );
+    let step = |config: &str| {
+        hra(&[
+            "train-step",
+            "--net",
+            "minigrid-cnn",
+            "--size",
+            "7",
+            "--batch",
+            "8",
+            "--heads",
+            "2",
+            "--actions",
+            "7",
+            "--blocks",
+            "1",
+            "--block-secs",
+            "0",
+            "--json",
+            "--config",
+            config,
+        ])
+    };
+    let o = step(good);
+    assert!(o.status.success(), "{}", support::output_text(&o));
+    let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(r["config"], good);
+    assert!(r["samples_per_s"].as_f64().is_some_and(|s| s > 0.0));
+    assert!(
+        report(&[
+            "train-step",
+            "--net",
+            "minigrid-cnn",
+            "--size",
+            "7",
+            "--batch",
+            "2",
+            "--blocks",
+            "1",
+            "--block-secs",
+            "0",
+            "--json"
+        ])["config"]
+            .is_null()
+    );
+
+    let dir = support::scratch_dir("bench", "config");
+    let with = |name: &str, edit: &dyn Fn(&mut Value)| {
+        let mut v: Value =
+            serde_json::from_str(&std::fs::read_to_string(good).expect("config")).expect("JSON");
+        edit(&mut v);
+        let path = dir.join(name);
+        std::fs::write(&path, v.to_string()).expect("write config");
+        path.display().to_string()
+    };
+    for (path, needle) in [
+        (
+            with("negative-clip.json", &|v| {
+                v["ppo"]["clip_coef"] = (-1.0).into()
+            }),
+            "ppo.clip_coef",
+        ),
+        (
+            with("unknown-field.json", &|v| v["ppo"]["clip"] = 0.2.into()),
+            "ppo.clip",
+        ),
+        (
+            with("diverging.json", &|v| {
+                v["ppo"]["learning_rate"] = 1e30.into()
+            }),
+            "ppo.learning_rate",
+        ),
+    ] {
+        let o = step(&path);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{path}: {}",
+            support::output_text(&o)
+        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{path}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

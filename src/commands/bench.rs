@@ -2,17 +2,24 @@
 //! --threads T [--backend B] [--kernels nhwc|burn] [--json]`: how fast this machine runs a network as PPO uses it
 //! ([`hra_ppo::throughput`]): samples per second (the median of timed blocks) and, for the
 //! training step, where its time goes (forward + loss, backward, clipping, Adam).
+//!
+//! The training step is the trainer's own ([`hra_ppo::PpoStep`]), with the `ppo` coefficients
+//! (clip, value loss, entropy, gradient norm, learning rate, Adam epsilon) of `--config FILE`, a
+//! run config read and resolved as `hra train` does, or of the default run otherwise.
 
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use hra_core::sample_stats;
 use hra_nets::{Arch, NetConfig};
+use hra_ppo::PpoConfig;
 use hra_ppo::throughput::{Inference, StepPhases, TrainStep, Workload, time_blocks};
 use serde_json::json;
 
 use crate::InputError;
 use crate::backend::{self, Backend};
+use crate::config;
 
 /// Arguments of `hra bench`.
 #[derive(clap::Args, Debug)]
@@ -24,9 +31,21 @@ pub struct Args {
 #[derive(clap::Subcommand, Debug)]
 enum What {
     /// One PPO minibatch step: forward, loss, backward, global clipping, Adam.
-    TrainStep(Settings),
+    TrainStep(TrainStepSettings),
     /// Rollout inference: the forward pass without autodiff, outputs read back.
     Infer(Settings),
+}
+
+/// The training step's settings: the workload, and whose coefficients it trains with.
+#[derive(clap::Args, Debug)]
+struct TrainStepSettings {
+    /// Run config whose `ppo` coefficients the step uses (clip_coef, clip_value_loss, vf_coef,
+    /// ent_coef, max_grad_norm, learning_rate, adam_eps), read as `hra train` reads it; default:
+    /// the default run's. The workload (network, size, batch, ...) comes from the flags.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+    #[command(flatten)]
+    settings: Settings,
 }
 
 /// The workload and how to time it.
@@ -70,9 +89,13 @@ struct Settings {
 
 /// Runs `hra bench`.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let (name, settings) = match &args.what {
-        What::TrainStep(s) => ("train-step", s),
-        What::Infer(s) => ("infer", s),
+    let (name, settings, config) = match &args.what {
+        What::TrainStep(s) => ("train-step", &s.settings, s.config.as_deref()),
+        What::Infer(s) => ("infer", s, None),
+    };
+    let ppo = match config {
+        Some(path) => ppo_of_config(path)?,
+        None => PpoConfig::default(),
     };
     let arch: Arch = serde_json::from_value(serde_json::Value::String(settings.net.clone()))
         .map_err(|_| {
@@ -131,14 +154,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let (seconds, phases, parameters) = pool.install(|| -> Result<_> {
         Ok(match name {
             "train-step" => {
-                let mut step = TrainStep::new(&workload, &device).map_err(bad_net)?;
+                let mut step = TrainStep::new(&workload, &ppo, &device).map_err(bad_net)?;
                 let parameters = step.num_params();
                 let mut phases = StepPhases::default();
                 let mut warm = StepPhases::default();
-                step.run(&mut warm);
+                let mut diverged = step.run(&mut warm).err();
                 let seconds = time_blocks(0, settings.blocks, settings.block_secs, || {
-                    step.run(&mut phases)
+                    if let Err(e) = step.run(&mut phases) {
+                        diverged.get_or_insert(e);
+                    }
                 });
+                if let Some(e) = diverged {
+                    return Err(InputError::new(format!(
+                        "--config: the step's {} became {} under these coefficients; lower ppo.learning_rate",
+                        e.term, e.value
+                    )));
+                }
                 (seconds, Some(phases), parameters)
             }
             _ => {
@@ -172,6 +203,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         "threads": settings.threads,
         "backend": backend,
         "kernels": kernels,
+        "config": config.map(|p| p.display().to_string()),
         "parameters": parameters,
         "blocks": settings.blocks,
         "samples_per_s": samples_per_s,
@@ -206,4 +238,15 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     crate::print_stdout(&text)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The `ppo` section of the run config at `path`, read, deserialised and resolved as `hra train`
+/// does ([`config::load_value`], [`config::from_value`], [`config::RunConfig::resolve`]).
+///
+/// # Errors
+/// An [`InputError`] naming the file and the field, as `hra train FILE` reports it.
+fn ppo_of_config(path: &Path) -> Result<PpoConfig> {
+    let value = config::load_value(path, &[])?;
+    let resolved = config::from_value(value, &path.display().to_string())?.resolve()?;
+    Ok(resolved.config.ppo)
 }

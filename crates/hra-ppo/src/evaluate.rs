@@ -11,7 +11,7 @@ use hra_nets::ActorCritic;
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
-use crate::trainer::{infer, sample};
+use crate::policy::{infer, sample};
 
 /// What to evaluate on and how to act.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,7 +1,8 @@
-//! Throughput of a network on a backend, as PPO uses it: the training step (forward, PPO loss,
-//! backward, global gradient clipping, Adam) of one minibatch, and rollout inference (forward
-//! without autodiff). `hra bench train-step` / `hra bench infer` and `benches/train_step.rs`
-//! run this code, so the numbers users size their machine with are the benchmark's.
+//! Throughput of a network on a backend, as PPO uses it: the training step of one minibatch
+//! (the trainer's own [`PpoStep`]: forward, PPO loss, backward, global gradient clipping, Adam,
+//! with a config's coefficients) and rollout inference (forward without autodiff).
+//! `hra bench train-step` / `hra bench infer` and `benches/train_step.rs` run this code, so the
+//! numbers users size their machine with are the benchmark's.
 //!
 //! The data are fixed synthetic tensors (observations, actions, advantages, old log-probs and
 //! values, returns): the cost of a step does not depend on their values. Each phase ends with a
@@ -9,11 +10,12 @@
 
 use std::time::Instant;
 
-use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use hra_nets::{ActorCritic, NetConfig, NetError};
 
-use crate::{clip, losses};
+use crate::PpoConfig;
+pub use crate::step::StepPhases;
+use crate::step::{Minibatch, NonFinite, PpoStep};
 
 /// What to measure: a network, an input shape and a batch.
 #[derive(Debug, Clone, PartialEq)]
@@ -30,127 +32,66 @@ pub struct Workload {
     pub batch: usize,
 }
 
-/// Seconds spent in each phase of the training step.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepPhases {
-    /// Forward pass and the PPO loss (ends with reading the loss).
-    pub forward_loss_s: f64,
-    /// Backward pass (gradients of every parameter).
-    pub backward_s: f64,
-    /// Global gradient-norm clipping (ends with reading the norm).
-    pub clip_s: f64,
-    /// Adam's update of every parameter (ends with a device sync).
-    pub adam_s: f64,
-}
-
-impl StepPhases {
-    /// Sum of the phases.
-    pub fn total_s(&self) -> f64 {
-        self.forward_loss_s + self.backward_s + self.clip_s + self.adam_s
-    }
-}
-
 /// Synthetic inputs of a step.
-struct Batch {
-    obs: Vec<u8>,
-    actions: Vec<i64>,
-    advantages: Vec<f32>,
-    old_logp: Vec<f32>,
-    old_values: Vec<f32>,
-    returns: Vec<f32>,
-}
-
-impl Batch {
-    fn new(w: &Workload) -> Self {
-        let (b, a, h) = (w.batch, w.actions, w.heads);
-        Self {
-            obs: (0..b * w.obs_hwc.iter().product::<usize>())
-                .map(|i| (i * 31 % 251) as u8)
-                .collect(),
-            actions: (0..b).map(|i| (i % a) as i64).collect(),
-            advantages: (0..b).map(|i| ((i % 7) as f32 - 3.0) / 2.0).collect(),
-            old_logp: vec![-(a as f32).ln(); b],
-            old_values: vec![0.1; b * h],
-            returns: (0..b * h).map(|i| (i % 5) as f32 * 0.3).collect(),
-        }
+fn synthetic_batch(w: &Workload) -> Minibatch {
+    let (b, a, h) = (w.batch, w.actions, w.heads);
+    Minibatch {
+        size: b,
+        heads: h,
+        obs: (0..b * w.obs_hwc.iter().product::<usize>())
+            .map(|i| (i * 31 % 251) as u8)
+            .collect(),
+        actions: (0..b).map(|i| (i % a) as i64).collect(),
+        advantages: (0..b).map(|i| ((i % 7) as f32 - 3.0) / 2.0).collect(),
+        old_logp: vec![-(a as f32).ln(); b],
+        old_values: vec![0.1; b * h],
+        returns: (0..b * h).map(|i| (i % 5) as f32 * 0.3).collect(),
     }
 }
 
-/// The PPO training step of one minibatch, repeated on the same data.
+/// The trainer's PPO step of one minibatch, repeated on the same data.
 pub struct TrainStep {
-    workload: Workload,
-    device: Device,
-    model: Option<ActorCritic>,
-    optim: ModuleOptimizer,
-    batch: Batch,
+    step: PpoStep,
+    batch: Minibatch,
+    learning_rate: f64,
 }
 
 impl TrainStep {
-    /// The network of `workload` (seed 0) on `device`'s autodiff device, with Adam (eps 1e-5).
+    /// The network of `workload` (seed 0) on `device`'s autodiff device, trained with `ppo`'s
+    /// coefficients, Adam epsilon and (constant) learning rate.
     ///
     /// # Errors
     /// The network does not fit the workload's shapes.
-    pub fn new(workload: &Workload, device: &Device) -> Result<Self, NetError> {
-        let train = device.clone().autodiff();
+    pub fn new(workload: &Workload, ppo: &PpoConfig, device: &Device) -> Result<Self, NetError> {
         let model = ActorCritic::new(
             &workload.net,
             workload.obs_hwc,
             workload.actions,
             workload.heads,
             0,
-            &train,
+            &device.clone().autodiff(),
         )?;
         Ok(Self {
-            workload: workload.clone(),
-            device: train,
-            model: Some(model),
-            optim: AdamConfig::new().with_epsilon(1e-5).init(),
-            batch: Batch::new(workload),
+            step: PpoStep::new(model, ppo, device),
+            batch: synthetic_batch(workload),
+            learning_rate: ppo.learning_rate,
         })
     }
 
     /// The network's parameter count.
     pub fn num_params(&self) -> usize {
-        self.model.as_ref().map_or(0, ActorCritic::num_params)
+        self.step.model().num_params()
     }
 
     /// One step; adds each phase's time to `phases`.
-    pub fn run(&mut self, phases: &mut StepPhases) {
-        let (b, h) = (self.workload.batch, self.workload.heads);
-        let d = &self.device;
-        let x = &self.batch;
-        let clock = Instant::now();
-        let m = self
-            .model
-            .take()
-            .expect("the model is put back after every step");
-        let obs = m.obs_tensor(&x.obs, b, d);
-        let actions = Tensor::<2, Int>::from_data(TensorData::new(x.actions.clone(), [b, 1]), d);
-        let old_logp = Tensor::<1>::from_data(TensorData::new(x.old_logp.clone(), [b]), d);
-        let adv = Tensor::<1>::from_data(TensorData::new(x.advantages.clone(), [b]), d);
-        let old_v = Tensor::<2>::from_data(TensorData::new(x.old_values.clone(), [b, h]), d);
-        let returns = Tensor::<2>::from_data(TensorData::new(x.returns.clone(), [b, h]), d);
-        let (logits, values) = m.forward(obs);
-        let logp = losses::log_prob(logits.clone(), actions);
-        let entropy = losses::entropy(logits);
-        let (pg, _) = losses::policy_loss(logp, old_logp, adv, 0.2);
-        let vl = losses::value_loss_per_head(values, old_v, returns, Some(0.2));
-        let total = losses::total_loss(pg, vl, entropy, 0.5, 0.01);
-        let _: f32 = total.clone().into_scalar::<f32>();
-        phases.forward_loss_s += clock.elapsed().as_secs_f64();
-        let clock = Instant::now();
-        let grads = GradientsParams::from_grads(total.backward(), &m);
-        phases.backward_s += clock.elapsed().as_secs_f64();
-        let clock = Instant::now();
-        let (grads, norm) = clip::clip_global_norm(&m, grads, 0.5);
-        if let Some(norm) = norm {
-            let _: f32 = norm.into_scalar::<f32>();
-        }
-        phases.clip_s += clock.elapsed().as_secs_f64();
-        let clock = Instant::now();
-        self.model = Some(self.optim.step(5e-4, m, grads));
-        let _ = d.sync();
-        phases.adam_s += clock.elapsed().as_secs_f64();
+    ///
+    /// # Errors
+    /// [`NonFinite`] when a loss or the gradient norm is not finite (coefficients that make the
+    /// network diverge); that step left the network unchanged.
+    pub fn run(&mut self, phases: &mut StepPhases) -> Result<(), NonFinite> {
+        self.step
+            .run(&self.batch, self.learning_rate, Some(phases))
+            .map(drop)
     }
 }
 
@@ -178,7 +119,7 @@ impl Inference {
                 device,
             )?,
             device: device.clone(),
-            obs: Batch::new(workload).obs,
+            obs: synthetic_batch(workload).obs,
             workload: workload.clone(),
         })
     }
@@ -243,8 +184,8 @@ mod tests {
 
     /// The logits of the step's own batch under the current network.
     fn logits(step: &TrainStep) -> Vec<f32> {
-        let m = step.model.as_ref().expect("model");
-        let obs = m.obs_tensor(&step.batch.obs, step.workload.batch, &step.device);
+        let m = step.step.model();
+        let obs = m.obs_tensor(&step.batch.obs, step.batch.size, step.step.device());
         m.forward(obs)
             .0
             .into_data()
@@ -254,11 +195,12 @@ mod tests {
 
     #[test]
     fn a_train_step_updates_the_network_and_times_each_phase() {
-        let mut step = TrainStep::new(&small(), &Device::flex()).expect("net");
+        let mut step =
+            TrainStep::new(&small(), &PpoConfig::default(), &Device::flex()).expect("net");
         let before = logits(&step);
         let mut phases = StepPhases::default();
-        step.run(&mut phases);
-        step.run(&mut phases);
+        step.run(&mut phases).expect("finite");
+        step.run(&mut phases).expect("finite");
         assert_ne!(logits(&step), before, "Adam moved the parameters");
         for t in [
             phases.forward_loss_s,
@@ -290,7 +232,7 @@ mod tests {
     fn a_workload_the_net_cannot_take_is_an_error() {
         let mut w = small();
         w.net.channels = vec![];
-        assert!(TrainStep::new(&w, &Device::flex()).is_err());
+        assert!(TrainStep::new(&w, &PpoConfig::default(), &Device::flex()).is_err());
         assert!(Inference::new(&w, &Device::flex()).is_err());
     }
 }

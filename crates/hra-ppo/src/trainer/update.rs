@@ -1,0 +1,95 @@
+//! Phase 3 of [`Trainer::update`], the update epochs (algorithms.md §1.4 step 5): a fresh
+//! permutation of the rollout per epoch, minibatches gathered on the host, one [`PpoStep::run`]
+//! each; and the minibatch statistics summed for the update's metrics.
+
+use rand::seq::SliceRandom;
+
+use super::Trainer;
+use crate::PpoError;
+#[cfg(doc)]
+use crate::step::PpoStep;
+use crate::step::{Minibatch, MinibatchStats};
+
+/// Sums of the per-minibatch statistics of one update; [`super::UpdateMetrics`] reports their means.
+#[derive(Debug, Default)]
+pub(super) struct MinibatchSums {
+    minibatches: usize,
+    pub(super) policy_loss: f64,
+    /// Of the mean over heads.
+    pub(super) value_loss: f64,
+    pub(super) value_loss_per_head: Vec<f64>,
+    pub(super) entropy: f64,
+    pub(super) approx_kl: f64,
+    pub(super) clip_fraction: f64,
+    pub(super) grad_norm: f64,
+}
+
+impl MinibatchSums {
+    fn new(heads: usize) -> Self {
+        Self {
+            value_loss_per_head: vec![0.0; heads],
+            ..Self::default()
+        }
+    }
+
+    /// Adds one minibatch's statistics.
+    fn add(&mut self, stats: &MinibatchStats) {
+        self.policy_loss += stats.policy_loss;
+        self.value_loss += stats.value_loss;
+        for (s, v) in self
+            .value_loss_per_head
+            .iter_mut()
+            .zip(&stats.value_loss_per_head)
+        {
+            *s += v;
+        }
+        self.entropy += stats.entropy;
+        self.approx_kl += stats.approx_kl;
+        self.clip_fraction += stats.clip_fraction;
+        self.grad_norm += stats.grad_norm;
+        self.minibatches += 1;
+    }
+
+    /// `sum` averaged over the update's minibatches.
+    pub(super) fn mean(&self, sum: f64) -> f64 {
+        sum / self.minibatches.max(1) as f64
+    }
+}
+
+impl Trainer {
+    /// Runs `ppo.epochs` passes of PPO steps over the rollout in `self.buf` (its advantages and
+    /// returns already computed); returns the learning rate used and the summed statistics.
+    ///
+    /// # Errors
+    /// [`PpoError::NonFinite`] from the first step whose loss or gradient norm is not finite;
+    /// that step changed nothing.
+    pub(super) fn update_epochs(&mut self) -> Result<(f64, MinibatchSums), PpoError> {
+        let ppo = &self.cfg.ppo;
+        let lr = if ppo.anneal_lr {
+            ppo.learning_rate * (1.0 - self.update as f64 / self.total_updates as f64)
+        } else {
+            ppo.learning_rate
+        };
+        let (batch, size, epochs) = (ppo.batch_size(), ppo.minibatch_size(), ppo.epochs);
+        let h = self.heads.head_gammas.len();
+        let mut order: Vec<usize> = (0..batch).collect();
+        let mut sums = MinibatchSums::new(h);
+        let mut mb = Minibatch::zeros(size, h, self.obs_len);
+        for _epoch in 0..epochs {
+            order.shuffle(&mut self.rng);
+            for chunk in order.chunks_exact(size) {
+                self.buf.gather(chunk, &mut mb);
+                let stats = self
+                    .learner
+                    .run(&mb, lr, None)
+                    .map_err(|e| PpoError::NonFinite {
+                        update: self.update + 1,
+                        term: e.term,
+                        value: e.value,
+                    })?;
+                sums.add(&stats);
+            }
+        }
+        Ok((lr, sums))
+    }
+}
