@@ -142,17 +142,21 @@ fn bad_arguments_name_the_flag() {
         (vec!["infer", "--heads", "0"], "--heads 0"),
         (vec!["infer", "--kernels", "mkl"], "--kernels mkl"),
     ] {
-        let o = hra(&args);
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{args:?}: {}",
-            support::output_text(&o)
-        );
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(err.contains(needle), "{err}");
+        assert_input_error(&hra(&args), &format!("{args:?}"), needle);
     }
+}
+
+/// `o` exited 2 with one line on stderr that contains `needle`; `case` names it in failures.
+fn assert_input_error(o: &Output, case: &str, needle: &str) {
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{case}: {}",
+        support::output_text(o)
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{case}: {err}");
+    assert!(err.contains(needle), "{case}: {err}");
 }
 
 /// `train-step --config FILE` trains with that run config's `ppo` coefficients, read as
@@ -165,48 +169,22 @@ fn train_step_takes_the_coefficients_of_a_config() {
         "/configs/minigrid-multiroom.json"
     );
     let step = |config: &str| {
-        hra(&[
-            "train-step",
-            "--net",
-            "minigrid-cnn",
-            "--size",
-            "7",
-            "--batch",
-            "8",
-            "--heads",
-            "2",
-            "--actions",
-            "7",
-            "--blocks",
-            "1",
-            "--block-secs",
-            "0",
-            "--json",
-            "--config",
-            config,
-        ])
+        let args = "train-step --net minigrid-cnn --size 7 --batch 8 --heads 2 --actions 7 --blocks 1 --block-secs 0 --json --config";
+        let args: Vec<&str> = args.split(' ').chain([config]).collect();
+        hra(&args)
     };
     let o = step(good);
     assert!(o.status.success(), "{}", support::output_text(&o));
     let r: Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(r["config"], good);
     assert!(r["samples_per_s"].as_f64().is_some_and(|s| s > 0.0));
+    let defaults: Vec<&str> =
+        "train-step --net minigrid-cnn --size 7 --batch 2 --blocks 1 --block-secs 0 --json"
+            .split(' ')
+            .collect();
     assert!(
-        report(&[
-            "train-step",
-            "--net",
-            "minigrid-cnn",
-            "--size",
-            "7",
-            "--batch",
-            "2",
-            "--blocks",
-            "1",
-            "--block-secs",
-            "0",
-            "--json"
-        ])["config"]
-            .is_null()
+        report(&defaults)["config"].is_null(),
+        "no --config, no file"
     );
 
     let dir = support::scratch_dir("bench", "config");
@@ -236,16 +214,7 @@ fn train_step_takes_the_coefficients_of_a_config() {
             "ppo.learning_rate",
         ),
     ] {
-        let o = step(&path);
-        assert_eq!(
-            o.status.code(),
-            Some(2),
-            "{path}: {}",
-            support::output_text(&o)
-        );
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert!(err.contains(needle), "{path}: {err}");
+        assert_input_error(&step(&path), &path, needle);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -165,8 +165,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
                     }
                 });
                 if let Some(e) = diverged {
+                    let coefficients = config.map_or_else(
+                        || "the default coefficients".to_string(),
+                        |p| format!("--config {}", p.display()),
+                    );
                     return Err(InputError::new(format!(
-                        "--config: the step's {} became {} under these coefficients; lower ppo.learning_rate",
+                        "{coefficients}: the step's {} became {}; lower ppo.learning_rate",
                         e.term, e.value
                     )));
                 }
@@ -244,9 +248,22 @@ pub fn run(args: Args) -> Result<ExitCode> {
 /// does ([`config::load_value`], [`config::from_value`], [`config::RunConfig::resolve`]).
 ///
 /// # Errors
-/// An [`InputError`] naming the file and the field, as `hra train FILE` reports it.
+/// An [`InputError`] naming `--config`, the file and the field: an unreadable file, or what
+/// `hra train FILE` reports for it.
 fn ppo_of_config(path: &Path) -> Result<PpoConfig> {
-    let value = config::load_value(path, &[])?;
-    let resolved = config::from_value(value, &path.display().to_string())?.resolve()?;
+    let shown = path.display().to_string();
+    let value = config::load_value(path, &[]).map_err(|e| {
+        if e.downcast_ref::<InputError>().is_some() {
+            e
+        } else {
+            InputError::new(format!("--config {shown}: {}", e.root_cause()))
+        }
+    })?;
+    let resolved = config::from_value(value, &format!("--config {shown}"))?
+        .resolve()
+        .map_err(|e| match e.downcast::<InputError>() {
+            Ok(bad) => InputError::new(format!("--config {shown}: {bad}")),
+            Err(e) => e,
+        })?;
     Ok(resolved.config.ppo)
 }
