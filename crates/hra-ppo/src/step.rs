@@ -220,11 +220,16 @@ impl PpoStep {
             ppo.ent_coef,
         ); // [1]
 
-        let policy_loss = scalar(pg.detach());
-        let value_loss_per_head: Vec<f64> = host(vl.detach()).into_iter().map(f64::from).collect();
+        // One read for every statistic: [policy loss, value loss per head (H), entropy, ratios (B)].
+        let read = host(Tensor::cat(
+            vec![pg.detach(), vl.detach(), entropy.detach(), ratio.detach()],
+            0,
+        ));
+        let policy_loss = f64::from(read[0]);
+        let value_loss_per_head: Vec<f64> = read[1..1 + h].iter().map(|&v| f64::from(v)).collect();
         let value_loss = value_loss_per_head.iter().sum::<f64>() / h as f64;
-        let entropy = scalar(entropy.detach());
-        let (approx_kl, clip_fraction) = losses::ratio_stats(&host(ratio.detach()), ppo.clip_coef);
+        let entropy = f64::from(read[1 + h]);
+        let (approx_kl, clip_fraction) = losses::ratio_stats(&read[2 + h..], ppo.clip_coef);
         timed.forward_loss_s = clock.elapsed().as_secs_f64();
 
         let clock = Instant::now();
