@@ -10,9 +10,9 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_stats::sample_stats::{self, Histogram};
 use hra_envs::{AchievementRates, EpisodeStats, LevelSampler, LevelSplit};
 use hra_ppo::EvalMoment;
+use hra_stats::sample_stats::{self, Histogram};
 use serde::Serialize;
 
 use crate::backend::{self, Backend};

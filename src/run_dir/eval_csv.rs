@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use anyhow::Result;
-use hra_stats::sample_stats;
 use hra_envs::AchievementRates;
+use hra_stats::sample_stats;
 
 use super::csv_file::Table;
 use crate::InputError;
