@@ -400,16 +400,10 @@ impl RunConfig {
             net: self.net.clone(),
             episode_window: self.log.episode_window,
         };
-        let trainer = match self.algo {
-            Algo::Ppo if self.net.arch == hra_nets::Arch::Apdac => {
-                return Err(InputError::new(
-                    "net.arch: \"apdac\" is APDAC's network; set algo = \"apdac\" to train it (or pick \"impala\" for PPO)",
-                ));
-            }
-            Algo::Ppo => trainer.resolve(&spec),
-            Algo::Apdac => hra_apdac::resolve(trainer, &spec),
-        }
-        .map_err(|e| InputError::new(message(&e)))?;
+        // hra-apdac owns the rule between `algo` and `net.arch`; the trainer resolves the rest.
+        let trainer = hra_apdac::check_algo_arch(self.algo == Algo::Apdac, self.net.arch)
+            .and_then(|()| trainer.resolve(&spec))
+            .map_err(|e| InputError::new(message(&e)))?;
         Ok(ResolvedRun {
             config: self,
             vec_env,

@@ -11,7 +11,7 @@ use hra_envs::ObsMode;
 use serde_json::Value;
 
 mod support;
-use support::output_text;
+use support::{output_text, trainer_config_of};
 
 /// The γ list the paper found better (§8.3).
 const PAPER_LIST: [f64; 5] = [0.9, 0.95, 0.97, 0.98, 0.99];
@@ -193,6 +193,14 @@ fn the_presets_by_name_hold_the_papers_settings() {
             "{name}: the description names the paper and its section: {description}"
         );
     }
+}
+
+/// `hra_apdac::apdac_defaults()` (the Rust entry point; `hra train` reads config files) is the
+/// paper's APDAC preset.
+#[test]
+fn apdac_defaults_are_the_procgen_apdac_preset() {
+    let from_file = trainer_config_of(&root().join("configs/procgen-apdac.json"));
+    assert_eq!(from_file, hra_apdac::apdac_defaults());
 }
 
 #[test]

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod support;
-use support::{deterministic_columns, procgen_assets_or_skip};
+use support::{deterministic_columns, procgen_assets_or_skip, trainer_config_of};
 
 fn hra() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hra"))
@@ -605,16 +605,7 @@ fn ppo_default_is_the_minigrid_multiroom_config() {
 /// `TrainerConfig::default()` (what benches and tests start from) is the default run's trainer.
 #[test]
 fn trainer_default_is_the_minigrid_multiroom_config() {
-    let cfg = read_json(&root().join("configs/minigrid-multiroom.json"));
-    let section = |name: &str| cfg[name].clone();
-    let from_file = hra_ppo::TrainerConfig {
-        seed: cfg["seed"].as_u64().expect("seed"),
-        total_steps: cfg["total_steps"].as_u64().expect("total_steps"),
-        ppo: serde_json::from_value(section("ppo")).expect("ppo section"),
-        advantage: serde_json::from_value(section("advantage")).expect("advantage section"),
-        net: serde_json::from_value(section("net")).expect("net section"),
-        episode_window: cfg["log"]["episode_window"].as_u64().expect("window") as usize,
-    };
+    let from_file = trainer_config_of(&root().join("configs/minigrid-multiroom.json"));
     assert_eq!(from_file, hra_ppo::TrainerConfig::default());
 }
 

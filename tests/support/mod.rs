@@ -1,7 +1,7 @@
 //! Helpers shared by the root integration tests (each test binary uses some of them).
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Output;
 
 /// A fresh, empty directory `hra-TEST-test-PID-NAME` under the system's temp dir.
@@ -55,5 +55,23 @@ pub fn procgen_assets_or_skip(test: &str) -> bool {
             eprintln!("{test} skipped: {e}");
             false
         }
+    }
+}
+
+/// The trainer a run config file trains, as `hra train` assembles it from the file's sections
+/// (`seed`, `total_steps`, `ppo`, `advantage`, `net`, `log.episode_window`): what a library
+/// default (`TrainerConfig::default`, `hra_apdac::apdac_defaults`) is held equal to.
+pub fn trainer_config_of(path: &Path) -> hra_ppo::TrainerConfig {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let cfg: serde_json::Value =
+        serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let section = |name: &str| cfg[name].clone();
+    hra_ppo::TrainerConfig {
+        seed: cfg["seed"].as_u64().expect("seed"),
+        total_steps: cfg["total_steps"].as_u64().expect("total_steps"),
+        ppo: serde_json::from_value(section("ppo")).expect("ppo section"),
+        advantage: serde_json::from_value(section("advantage")).expect("advantage section"),
+        net: serde_json::from_value(section("net")).expect("net section"),
+        episode_window: cfg["log"]["episode_window"].as_u64().expect("window") as usize,
     }
 }

@@ -18,8 +18,15 @@
 //! * [`apdac_defaults`]: the hyper-parameters of NasikNafi/apdac as launched (§2.2): 64 envs ×
 //!   256 steps, 8 minibatches, **1 epoch**; the advantage is the paper's APDAC-HRA, HRA-Hyp with
 //!   k = 0.025 over the list [0.90 … 0.99] read as Riemann abscissae (§8.2);
-//! * [`resolve`]: the check that an APDAC run trains the APDAC network, then the trainer's own
-//!   resolution, giving the [`ResolvedTrainer`] that [`ApdacTrainer::new`] trains.
+//! * [`check_algo_arch`]: the one rule between the algorithm and the network, both ways (APDAC
+//!   trains the APDAC network and nothing else; the APDAC network is trained by APDAC alone),
+//!   which `hra train` applies to every run;
+//! * [`resolve`]: that rule for an APDAC run, then the trainer's own resolution, giving the
+//!   [`ResolvedTrainer`] that [`hra_ppo::Trainer::new`] trains.
+//!
+//! `hra train` does not start from [`apdac_defaults`]: a run is its config file. The defaults are
+//! the Rust entry point and equal `configs/procgen-apdac.json`, the paper preset (a root test,
+//! `tests/paper_presets.rs`, holds them equal).
 //!
 //! ```no_run
 //! use burn::prelude::*;
@@ -29,7 +36,7 @@
 //! cfg.total_steps = 64 * 256 * 10;
 //! let venv = VecEnv::new(&VecEnvConfig::new("Crafter-v1", ObsMode::Rgb, 64, 1))?;
 //! let resolved = hra_apdac::resolve(cfg, venv.spec())?;
-//! let mut trainer = hra_apdac::ApdacTrainer::new(resolved, venv, Device::flex())?;
+//! let mut trainer = hra_ppo::Trainer::new(resolved, venv, Device::flex())?;
 //! while trainer.updates_done() < trainer.total_updates() {
 //!     let m = trainer.update()?;
 //!     println!("{} {:?}", m.global_step, m.episode_return);
@@ -42,14 +49,9 @@
 use hra_envs::EnvSpec;
 use hra_nets::{Arch, NetConfig, NetField};
 use hra_ppo::{
-    AdvantageConfig, AdvantageMode, ConfigError, GammaReading, HypConfig, PpoConfig, RewardScaling,
-    TrainerConfig, TrainerField,
+    AdvantageConfig, AdvantageMode, ConfigError, GammaReading, HypConfig, PpoConfig,
+    ResolvedTrainer, RewardScaling, TrainerConfig, TrainerField,
 };
-
-pub use hra_ppo::ResolvedTrainer;
-
-/// The APDAC trainer: PPO's training loop on the APDAC network (see the [crate docs](crate)).
-pub type ApdacTrainer = hra_ppo::Trainer;
 
 /// APDAC's own discount (NasikNafi/apdac `ppo_idaac_apdac/arguments.py`, §1.6): the γ of the
 /// plain-APDAC baseline (`advantage.mode = "ppo"`, `advantage.gammas = [0.999]`).
@@ -108,21 +110,37 @@ pub fn apdac_defaults() -> TrainerConfig {
     }
 }
 
-/// Resolves an APDAC run: the network must be APDAC's (`net.arch = "apdac"`), then everything
+/// The one rule between the algorithm and the network, both ways: APDAC (`trains_apdac`) trains
+/// the APDAC network and nothing else, and the APDAC network is trained by APDAC alone (PPO on
+/// it would be APDAC under another name). `hra train` applies it to every run before resolving
+/// the trainer; [`resolve`] to an APDAC run.
+///
+/// # Errors
+/// A [`ConfigError`] naming `net.arch` and the two ways out: the other network or the other
+/// algorithm.
+pub fn check_algo_arch(trains_apdac: bool, arch: Arch) -> Result<(), ConfigError> {
+    let problem = match (trains_apdac, arch) {
+        (true, Arch::Apdac) | (false, Arch::Impala | Arch::MinigridCnn) => return Ok(()),
+        (true, other) => format!(
+            "APDAC trains its own network, not {other:?}; set net.arch = \"apdac\" (or algo = \"ppo\")"
+        ),
+        (false, Arch::Apdac) => "\"apdac\" is APDAC's network; set algo = \"apdac\" to train it \
+                                 (or pick \"impala\" for PPO)"
+            .to_string(),
+    };
+    Err(ConfigError {
+        field: TrainerField::Net(NetField::Arch),
+        problem,
+    })
+}
+
+/// Resolves an APDAC run: the network must be APDAC's ([`check_algo_arch`]), then everything
 /// [`TrainerConfig::resolve`] checks.
 ///
 /// # Errors
 /// A [`ConfigError`] naming the field: another architecture under APDAC, or any error of
 /// [`TrainerConfig::resolve`].
 pub fn resolve(cfg: TrainerConfig, env: &EnvSpec) -> Result<ResolvedTrainer, ConfigError> {
-    if cfg.net.arch != Arch::Apdac {
-        return Err(ConfigError {
-            field: TrainerField::Net(NetField::Arch),
-            problem: format!(
-                "APDAC trains its own network, not {:?}; set net.arch = \"apdac\" (or algo = \"ppo\")",
-                cfg.net.arch
-            ),
-        });
-    }
+    check_algo_arch(true, cfg.net.arch)?;
     cfg.resolve(env)
 }

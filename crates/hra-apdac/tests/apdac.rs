@@ -1,12 +1,12 @@
-//! APDAC end to end on the trainer: its defaults are §2.2's, it refuses another network, every
-//! advantage mode trains with per-head value losses, the same seed gives the same run, and a
-//! checkpoint resumes exactly (the SE layers' Adam moments included).
+//! APDAC end to end on the trainer: its defaults are §2.2's, APDAC and its network go together both
+//! ways, every advantage mode trains with per-head value losses, the same seed gives the same run,
+//! and a checkpoint resumes exactly (the SE layers' Adam moments included).
 
 use burn::prelude::*;
-use hra_apdac::{APDAC_GAMMA, APDAC_HYP_K, ApdacTrainer, apdac_defaults, resolve};
+use hra_apdac::{APDAC_GAMMA, APDAC_HYP_K, apdac_defaults, check_algo_arch, resolve};
 use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
 use hra_nets::{Arch, NetField};
-use hra_ppo::{AdvantageMode, GammaReading, TrainerConfig, TrainerField};
+use hra_ppo::{AdvantageMode, GammaReading, Trainer, TrainerConfig, TrainerField};
 
 const ENV: &str = "MiniGrid-MultiRoom-N2-S4-v0";
 const ENVS: usize = 2;
@@ -30,10 +30,10 @@ fn venv(seed: u64) -> VecEnv {
     VecEnv::new(&VecEnvConfig::new(ENV, ObsMode::Rgb, ENVS, seed)).expect("envs")
 }
 
-fn trainer(cfg: TrainerConfig, device: Device) -> ApdacTrainer {
+fn trainer(cfg: TrainerConfig, device: Device) -> Trainer {
     let venv = venv(cfg.seed);
     let resolved = resolve(cfg, venv.spec()).expect("resolves");
-    ApdacTrainer::new(resolved, venv, device).expect("trainer")
+    Trainer::new(resolved, venv, device).expect("trainer")
 }
 
 #[test]
@@ -84,6 +84,26 @@ fn another_network_is_refused_by_field() {
     let e = resolve(cfg, venv(1).spec()).expect_err("impala under APDAC");
     assert_eq!(e.field, TrainerField::Net(NetField::Arch));
     assert!(e.problem.contains("net.arch = \"apdac\""), "{}", e.problem);
+}
+
+#[test]
+fn apdac_and_its_network_go_together_both_ways() {
+    for (trains_apdac, arch) in [
+        (true, Arch::Apdac),
+        (false, Arch::Impala),
+        (false, Arch::MinigridCnn),
+    ] {
+        assert_eq!(check_algo_arch(trains_apdac, arch), Ok(()), "{arch:?}");
+    }
+    for (trains_apdac, arch, fix) in [
+        (true, Arch::Impala, "set net.arch = \"apdac\""),
+        (true, Arch::MinigridCnn, "set net.arch = \"apdac\""),
+        (false, Arch::Apdac, "set algo = \"apdac\""),
+    ] {
+        let e = check_algo_arch(trains_apdac, arch).expect_err("refused");
+        assert_eq!(e.field, TrainerField::Net(NetField::Arch));
+        assert!(e.problem.contains(fix), "{}", e.problem);
+    }
 }
 
 #[test]
@@ -143,7 +163,7 @@ fn a_checkpoint_resumes_exactly() {
     let venv = venv(cfg.seed);
     let resolved = resolve(cfg, venv.spec()).expect("resolves");
     let mut resumed =
-        ApdacTrainer::resume(resolved, venv, Device::flex(), &checkpoint).expect("resumes");
+        Trainer::resume(resolved, venv, Device::flex(), &checkpoint).expect("resumes");
     assert_eq!(
         resumed.update().expect("update 2").deterministic_fields(),
         want

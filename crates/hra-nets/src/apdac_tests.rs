@@ -5,7 +5,11 @@
 use super::*;
 use crate::apdac::{ApdacBranch, AttnResBlock, SqueezeExcite};
 use burn::module::{ModuleVisitor, Param};
+use burn::nn::Linear;
+use burn::prelude::*;
 use burn::tensor::Gradients;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
 
 fn flex() -> Device {
     Device::flex()
@@ -477,6 +481,7 @@ fn apdac_resolve_errors_name_the_fix() {
 #[test]
 fn apdac_is_selected_by_its_serde_name() {
     // `net.arch = "apdac"` in a run config (kebab-case like "minigrid-cnn").
+    use serde::Deserialize;
     use serde::de::IntoDeserializer;
     use serde::de::value::{Error, StrDeserializer};
     let de: StrDeserializer<'_, Error> = "apdac".into_deserializer();

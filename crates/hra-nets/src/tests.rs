@@ -2,6 +2,11 @@
 //! quirk, seeded determinism and backend agreement (algorithms.md §1.3).
 
 use super::*;
+use burn::prelude::*;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+
+use crate::layers::{self, Init};
 use burn::module::{ModuleVisitor, Param};
 
 fn flex() -> Device {
