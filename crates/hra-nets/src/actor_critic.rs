@@ -32,8 +32,9 @@ pub struct ActorCritic {
 }
 
 impl ResolvedNet {
-    /// Builds the network on `device`, drawing every weight from `seed` (see [`init`](crate::init)): the
-    /// same `(config, shapes, seed)` gives the same weights on every backend.
+    /// Builds the network on `device`, drawing every weight from `seed` (see
+    /// [`init`](crate::init)): the same `(config, shapes, seed)` gives the same weights on every
+    /// backend.
     pub fn init(&self, seed: u64, device: &Device) -> ActorCritic {
         let cfg = self.config();
         let [h, w, c] = self.obs_hwc();
@@ -107,8 +108,8 @@ impl ResolvedNet {
 
 impl ActorCritic {
     /// Builds the network for observations of shape `obs_hwc = [H, W, C]`, `num_actions` logits
-    /// and `num_heads` value heads, drawing every weight from `seed` (see [`init`](crate::init)): shorthand
-    /// for [`NetConfig::resolve`] then [`ResolvedNet::init`].
+    /// and `num_heads` value heads, drawing every weight from `seed` (see
+    /// [`init`](crate::init)): shorthand for [`NetConfig::resolve`] then [`ResolvedNet::init`].
     ///
     /// ```
     /// use burn::prelude::*;
