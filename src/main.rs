@@ -6,13 +6,14 @@
 
 mod allocator;
 mod backend;
-mod checkpoint;
 mod commands;
 mod config;
 mod episode_gif;
+mod evaluation;
 mod flat_record;
 mod input_error;
 mod plot;
+mod run_dir;
 mod tensorboard;
 
 use std::process::ExitCode;
