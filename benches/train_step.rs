@@ -17,14 +17,25 @@
 mod allocator;
 
 use burn::prelude::*;
-use hra_nets::{Arch, NetConfig};
+use hra_nets::{Arch, NetConfig, TrunkModule};
 use hra_ppo::PpoConfig;
 use hra_ppo::throughput::{StepPhases, TrainStep, Workload, time_blocks};
 
 /// Times the training step of `workload` for `secs` (after one untimed step), prints samples/s
-/// and the phase split, and returns samples/s. The same code as `hra bench train-step`.
+/// and the phase split, and returns samples/s. The same code as `hra bench train-step`, on the
+/// network type of the workload's architecture (APDAC: hra-apdac's trunk).
 fn bench(label: &str, workload: &Workload, device: Device, secs: f64) -> f64 {
-    let mut step = TrainStep::new(workload, &PpoConfig::default(), &device).expect("net");
+    match workload.net.arch {
+        Arch::Apdac => bench_on::<hra_apdac::Trunk>(label, workload, device, secs),
+        Arch::Impala | Arch::MinigridCnn => {
+            bench_on::<hra_nets::Trunk>(label, workload, device, secs)
+        }
+    }
+}
+
+/// [`bench`] on the trunk type `T`.
+fn bench_on<T: TrunkModule>(label: &str, workload: &Workload, device: Device, secs: f64) -> f64 {
+    let mut step = TrainStep::<T>::new(workload, &PpoConfig::default(), &device).expect("net");
     let mut phases = StepPhases::default();
     step.run(&mut StepPhases::default()).expect("finite");
     let per_step = time_blocks(0, 1, secs, || step.run(&mut phases).expect("finite"))[0];

@@ -11,7 +11,8 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_nets::{Arch, NetConfig};
+use burn::prelude::Device;
+use hra_nets::{Arch, NetConfig, TrunkModule};
 use hra_ppo::PpoConfig;
 use hra_ppo::throughput::{Inference, StepPhases, TrainStep, Workload, time_blocks};
 use hra_stats::sample_stats;
@@ -147,39 +148,13 @@ pub fn run(args: Args) -> Result<ExitCode> {
         batch,
     };
     let pool = backend::compute_pool(settings.threads)?;
-    let bad_net = |e: hra_nets::NetError| InputError::new(format!("--net {}: {e}", settings.net));
-    let (seconds, phases, parameters) = pool.install(|| -> Result<_> {
-        Ok(match name {
-            "train-step" => {
-                let mut step = TrainStep::new(&workload, &ppo, &device).map_err(bad_net)?;
-                let parameters = step.num_params();
-                let mut phases = StepPhases::default();
-                let mut warm = StepPhases::default();
-                let mut diverged = step.run(&mut warm).err();
-                let seconds = time_blocks(0, settings.blocks, settings.block_secs, || {
-                    if let Err(e) = step.run(&mut phases) {
-                        diverged.get_or_insert(e);
-                    }
-                });
-                if let Some(e) = diverged {
-                    let coefficients = config.map_or_else(
-                        || "the default coefficients".to_string(),
-                        |p| format!("--config {}", p.display()),
-                    );
-                    return Err(InputError::new(format!(
-                        "{coefficients}: the step's {} became {}; lower ppo.learning_rate",
-                        e.term, e.value
-                    )));
-                }
-                (seconds, Some(phases), parameters)
-            }
-            _ => {
-                let mut infer = Inference::new(&workload, &device).map_err(bad_net)?;
-                let parameters = infer.num_params();
-                let seconds = time_blocks(1, settings.blocks, settings.block_secs, || infer.run());
-                (seconds, None, parameters)
-            }
-        })
+    let (seconds, phases, parameters) = pool.install(|| match arch {
+        Arch::Apdac => {
+            measure::<hra_apdac::Trunk>(name, &workload, &ppo, &device, settings, config)
+        }
+        Arch::Impala | Arch::MinigridCnn => {
+            measure::<hra_nets::Trunk>(name, &workload, &ppo, &device, settings, config)
+        }
     })?;
     let mut per_block: Vec<f64> = seconds.iter().map(|s| batch as f64 / s).collect();
     let blocks_in_order = per_block.clone();
@@ -239,6 +214,50 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     crate::print_stdout(&text)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Times `name` (`train-step` or `infer`) on `workload`'s network, built on trunk `T`: the
+/// seconds of each block, the train step's phases, and the parameter count.
+fn measure<T: TrunkModule>(
+    name: &str,
+    workload: &Workload,
+    ppo: &PpoConfig,
+    device: &Device,
+    settings: &Settings,
+    config: Option<&Path>,
+) -> Result<(Vec<f64>, Option<StepPhases>, usize)> {
+    let bad_net = |e: hra_nets::NetError| InputError::new(format!("--net {}: {e}", settings.net));
+    Ok(match name {
+        "train-step" => {
+            let mut step = TrainStep::<T>::new(workload, ppo, device).map_err(bad_net)?;
+            let parameters = step.num_params();
+            let mut phases = StepPhases::default();
+            let mut warm = StepPhases::default();
+            let mut diverged = step.run(&mut warm).err();
+            let seconds = time_blocks(0, settings.blocks, settings.block_secs, || {
+                if let Err(e) = step.run(&mut phases) {
+                    diverged.get_or_insert(e);
+                }
+            });
+            if let Some(e) = diverged {
+                let coefficients = config.map_or_else(
+                    || "the default coefficients".to_string(),
+                    |p| format!("--config {}", p.display()),
+                );
+                return Err(InputError::new(format!(
+                    "{coefficients}: the step's {} became {}; lower ppo.learning_rate",
+                    e.term, e.value
+                )));
+            }
+            (seconds, Some(phases), parameters)
+        }
+        _ => {
+            let mut infer = Inference::<T>::new(workload, device).map_err(bad_net)?;
+            let parameters = infer.num_params();
+            let seconds = time_blocks(1, settings.blocks, settings.block_secs, || infer.run());
+            (seconds, None, parameters)
+        }
+    })
 }
 
 /// The `ppo` section of the run config at `path`, read, deserialised and resolved as `hra train`

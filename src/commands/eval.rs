@@ -10,12 +10,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
+use burn::prelude::Device;
 use hra_envs::{AchievementRates, EpisodeStats, LevelSampler, LevelSplit};
-use hra_ppo::EvalMoment;
+use hra_nets::TrunkModule;
+use hra_ppo::{EvalMoment, EvalSpec};
 use hra_stats::sample_stats::{self, Histogram};
 use serde::Serialize;
 
 use crate::backend::{self, Backend};
+use crate::config::{Algo, ResolvedRun};
 use crate::episode_gif::GifRecorder;
 use crate::run_dir::{self, checkpoint};
 use crate::{InputError, evaluation};
@@ -265,22 +268,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
         )));
     }
     let device = backend::device(cfg.backend).map_err(InputError::new)?;
-    let policy = hra_ppo::load_policy(&resolved.trainer, &checkpoint.model, &device)
-        .map_err(|e| InputError::new(format!("{}: {e}", checkpoint_path.display())))?;
     let spec = evaluation::spec(cfg, levels, episodes, args.greedy, args.seed);
-    let pool = backend::compute_pool(cfg.threads)?;
-    let mut gif = args.gif.as_deref().map(|path| GifWatch::new(path, &args));
-    let played = pool.install(|| {
-        hra_ppo::evaluate_observed(&policy, &device, &spec, |moment| {
-            if let Some(gif) = &mut gif {
-                gif.observe(&moment);
-            }
-        })
-    });
-    let played = played.context("evaluating")?;
-    if let Some(gif) = gif {
-        gif.finish()?;
-    }
+    let (model, at) = (&checkpoint.model, checkpoint_path.as_path());
+    let played = match cfg.algo {
+        Algo::Ppo => play::<hra_nets::Trunk>(&args, &resolved, model, at, &device, &spec),
+        Algo::Apdac => play::<hra_apdac::Trunk>(&args, &resolved, model, at, &device, &spec),
+    }?;
 
     let achievements =
         hra_envs::achievement_names(&cfg.env.id).map(|names| AchievementRates::of(names, &played));
@@ -369,6 +362,35 @@ fn summarize(
 }
 
 /// Records env 0's first episodes into a GIF while the evaluation runs.
+/// The part of `hra eval` that depends on the network type: loads the checkpoint's network
+/// `model` (read from `at`) as an [`ActorCritic`](hra_nets::ActorCritic) on trunk `T` and plays
+/// `spec`'s episodes on the run's thread pool, recording a GIF with `--gif`.
+fn play<T: TrunkModule>(
+    args: &Args,
+    resolved: &ResolvedRun,
+    model: &[u8],
+    at: &Path,
+    device: &Device,
+    spec: &EvalSpec,
+) -> Result<Vec<EpisodeStats>> {
+    let policy = hra_ppo::load_policy::<T>(&resolved.trainer, model, device)
+        .map_err(|e| InputError::new(format!("{}: {e}", at.display())))?;
+    let pool = backend::compute_pool(resolved.config.threads)?;
+    let mut gif = args.gif.as_deref().map(|path| GifWatch::new(path, args));
+    let played = pool.install(|| {
+        hra_ppo::evaluate_observed(&policy, device, spec, |moment| {
+            if let Some(gif) = &mut gif {
+                gif.observe(&moment);
+            }
+        })
+    });
+    let played = played.context("evaluating")?;
+    if let Some(gif) = gif {
+        gif.finish()?;
+    }
+    Ok(played)
+}
+
 struct GifWatch {
     recorder: GifRecorder,
     path: PathBuf,

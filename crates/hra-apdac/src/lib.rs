@@ -2,7 +2,8 @@
 //!
 //! APDAC decouples the policy and the value function in the *network*: IMPALA stages 1–2 are
 //! shared, then a value branch and a policy branch, each an IMPALA stage 3 with
-//! squeeze-and-excitation attention and its own fc ([`hra_nets::Arch::Apdac`], §2.1). Its *update*
+//! squeeze-and-excitation attention and its own fc ([`hra_nets::Arch::Apdac`], §2.1; [`net`]:
+//! [`ApdacTrunk`] and [`Trunk`], built from hra-nets' blocks). Its *update*
 //! is PPO's (§1.6, §2.2): the same joint loss (clipped surrogate + 0.5 · clipped value loss −
 //! 0.01 · entropy), one Adam over all parameters, the same global gradient-norm clip and
 //! minibatch schedule — no extra value epochs, no advantage head, no order classifier (those are
@@ -10,7 +11,7 @@
 //! the policy loss through the policy branch only, because that is where the network routes them.
 //!
 //! So this crate does not keep a second copy of the training loop: an APDAC run is
-//! [`hra_ppo::Trainer`]'s numbered phases (collect, advantages, update epochs, log) on the APDAC
+//! [`hra_ppo::TrainerOn`]'s numbered phases ([`ApdacTrainer`], the trainer on [`Trunk`]: collect, advantages, update epochs, log) on the APDAC
 //! network, with every advantage mode PPO has (`ppo`, `hra-avg`, `hra-hyp`,
 //! `multi-horizon-aux`; §2.3: one value per head, GAE per head, per-head clipped value losses),
 //! and the same evaluation and checkpoints. What is APDAC's own lives here:
@@ -22,7 +23,7 @@
 //!   trains the APDAC network and nothing else; the APDAC network is trained by APDAC alone),
 //!   which `hra train` applies to every run;
 //! * [`resolve`]: that rule for an APDAC run, then the trainer's own resolution, giving the
-//!   [`ResolvedTrainer`] that [`hra_ppo::Trainer::new`] trains.
+//!   [`ResolvedTrainer`] that [`ApdacTrainer::new`] trains.
 //!
 //! `hra train` does not start from [`apdac_defaults`]: a run is its config file. The defaults are
 //! the Rust entry point and equal `configs/procgen-apdac.json`, the paper preset (a root test,
@@ -36,7 +37,7 @@
 //! cfg.total_steps = 64 * 256 * 10;
 //! let venv = VecEnv::new(&VecEnvConfig::new("Crafter-v1", ObsMode::Rgb, 64, 1))?;
 //! let resolved = hra_apdac::resolve(cfg, venv.spec())?;
-//! let mut trainer = hra_ppo::Trainer::new(resolved, venv, Device::flex())?;
+//! let mut trainer = hra_apdac::ApdacTrainer::new(resolved, venv, Device::flex())?;
 //! while trainer.updates_done() < trainer.total_updates() {
 //!     let m = trainer.update()?;
 //!     println!("{} {:?}", m.global_step, m.episode_return);
@@ -46,12 +47,24 @@
 
 #![deny(missing_docs)]
 
+pub mod net;
+#[cfg(test)]
+mod net_tests;
+
 use hra_envs::EnvSpec;
-use hra_nets::{Arch, NetConfig, NetField};
+use hra_nets::{ActorCritic, Arch, NetConfig, NetField};
 use hra_ppo::{
     AdvantageConfig, AdvantageMode, ConfigError, GammaReading, HypConfig, PpoConfig,
     ResolvedTrainer, RewardScaling, TrainerConfig, TrainerField,
 };
+
+pub use net::{ApdacTrunk, Trunk};
+
+/// The APDAC network: [`ApdacTrunk`] (as [`Trunk`]) with its critic and actor heads.
+pub type ApdacNet = ActorCritic<Trunk>;
+
+/// PPO's trainer on the APDAC network: an APDAC run ([`resolve`] gives its config).
+pub type ApdacTrainer = hra_ppo::TrainerOn<Trunk>;
 
 /// APDAC's own discount (NasikNafi/apdac `ppo_idaac_apdac/arguments.py`, §1.6): the γ of the
 /// plain-APDAC baseline (`advantage.mode = "ppo"`, `advantage.gammas = [0.999]`).

@@ -1,26 +1,30 @@
-//! The network a trainer trains: [`ActorCritic`] = a [`Trunk`], a [`PolicyHead`] and
-//! [`ValueHeads`], built from a [`ResolvedNet`] with every weight drawn from a seed
-//! ([`ResolvedNet::init`]).
+//! The network a trainer trains: [`ActorCritic`] = a trunk ([`TrunkModule`]: this crate's
+//! [`Trunk`] by default, hra-apdac's for APDAC), a [`PolicyHead`] and [`ValueHeads`], built from
+//! a [`ResolvedNet`] with every weight drawn from a seed ([`ActorCritic::init`]).
 
 use burn::module::Param;
 use burn::prelude::*;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-use crate::heads::linear_heads;
-use crate::layers::{self, Init};
 use crate::{
-    ApdacTrunk, Arch, ImpalaTrunk, InputLayout, MinigridCnn, NetConfig, NetError, PolicyHead,
-    ResolvedNet, Trunk, ValueHeads, minigrid_cnn, obs_to_tensor,
+    InputLayout, NetConfig, NetError, PolicyHead, ResolvedNet, Trunk, TrunkModule, ValueHeads,
+    obs_to_tensor,
 };
 
-/// Trunk + policy head + n value heads. For APDAC the trunk yields two features (policy and value
-/// branch) and each head reads its own; the heads are single Linears then.
+/// Trunk + policy head + n value heads. A trunk with two branches (APDAC) yields two features
+/// (policy and value branch) and each head reads its own; the heads are single Linears then.
+///
+/// Generic over the trunk type so the trainer's code is one for every network, statically
+/// dispatched; the record keys are the module path (`trunk.<Variant>.…`, `policy.…`, `values.…`).
 #[derive(Module, Debug)]
-pub struct ActorCritic {
-    pub(crate) trunk: Trunk,
-    pub(crate) policy: PolicyHead,
-    pub(crate) values: ValueHeads,
+pub struct ActorCritic<T: TrunkModule = Trunk> {
+    /// The body: the actor's and the critic's features.
+    pub trunk: T,
+    /// The actor's head.
+    pub policy: PolicyHead,
+    /// The critic's heads, one value per discount.
+    pub values: ValueHeads,
     #[module(skip)]
     num_actions: usize,
     #[module(skip)]
@@ -31,85 +35,11 @@ pub struct ActorCritic {
     obs_scale: f32,
 }
 
-impl ResolvedNet {
-    /// Builds the network on `device`, drawing every weight from `seed` (see
-    /// [`init`](crate::init)): the same `(config, shapes, seed)` gives the same weights on every
-    /// backend.
-    pub fn init(&self, seed: u64, device: &Device) -> ActorCritic {
-        let cfg = self.config();
-        let [h, w, c] = self.obs_hwc();
-        let (num_actions, num_heads) = (self.num_actions(), self.num_heads());
-        let mut rng = StdRng::seed_from_u64(seed);
-        let (trunk, policy, values) = match cfg.arch {
-            Arch::Impala => {
-                let trunk = ImpalaTrunk::new(
-                    c,
-                    [h, w],
-                    &cfg.channels,
-                    cfg.hidden,
-                    cfg.relu_skip,
-                    &mut rng,
-                    device,
-                );
-                let (policy, values) =
-                    linear_heads(cfg.hidden, num_actions, num_heads, &mut rng, device);
-                (Trunk::Impala(trunk), policy, values)
-            }
-            Arch::Apdac => {
-                let channels = <[usize; 3]>::try_from(cfg.channels.as_slice())
-                    .expect("NetConfig::resolve checked 3 channel counts");
-                // The author's order: trunk (shared, value branch, policy branch, fc_v, fc_p),
-                // then the heads (apdac.rs module docs).
-                let trunk = ApdacTrunk::new(
-                    c,
-                    [h, w],
-                    channels,
-                    cfg.hidden,
-                    cfg.relu_skip,
-                    &mut rng,
-                    device,
-                );
-                let (policy, values) =
-                    linear_heads(cfg.hidden, num_actions, num_heads, &mut rng, device);
-                (Trunk::Apdac(trunk), policy, values)
-            }
-            Arch::MinigridCnn => {
-                let emb = minigrid_cnn::embedding_size(h, w)
-                    .expect("NetConfig::resolve checked the observation size");
-                let trunk = MinigridCnn::new(c, &mut rng, device);
-                let a_hidden = layers::linear(emb, 64, Init::RowNormalized, &mut rng, device);
-                let a_out = layers::linear(64, num_actions, Init::RowNormalized, &mut rng, device);
-                let c_hidden = layers::linear(emb, 64, Init::RowNormalized, &mut rng, device);
-                let c_out = layers::linear(64, num_heads, Init::RowNormalized, &mut rng, device);
-                (
-                    Trunk::MinigridCnn(trunk),
-                    PolicyHead {
-                        hidden: Some(a_hidden),
-                        out: a_out,
-                    },
-                    ValueHeads {
-                        hidden: Some(c_hidden),
-                        out: c_out,
-                    },
-                )
-            }
-        };
-        ActorCritic {
-            trunk,
-            policy,
-            values,
-            num_actions,
-            num_heads,
-            obs_hwc: self.obs_hwc(),
-            obs_scale: cfg.obs_scale,
-        }
-    }
-}
-
 impl ActorCritic {
     /// Builds the network for observations of shape `obs_hwc = [H, W, C]`, `num_actions` logits
     /// and `num_heads` value heads, drawing every weight from `seed` (see
-    /// [`init`](crate::init)): shorthand for [`NetConfig::resolve`] then [`ResolvedNet::init`].
+    /// [`init`](crate::init)): shorthand for [`NetConfig::resolve`] then [`ActorCritic::init`] on
+    /// this crate's [`Trunk`] (hra-apdac's `ApdacNet::init` builds the APDAC network).
     ///
     /// ```
     /// use burn::prelude::*;
@@ -133,9 +63,29 @@ impl ActorCritic {
         seed: u64,
         device: &Device,
     ) -> Result<Self, NetError> {
-        Ok(cfg
-            .resolve(obs_hwc, num_actions, num_heads)?
-            .init(seed, device))
+        Self::init(&cfg.resolve(obs_hwc, num_actions, num_heads)?, seed, device)
+    }
+}
+
+impl<T: TrunkModule> ActorCritic<T> {
+    /// Builds the network `net` describes on `device`, drawing every weight from `seed` (see
+    /// [`init`](crate::init)): the trunk, then the heads ([`TrunkModule::init`]). The same
+    /// `(config, shapes, seed)` gives the same weights on every backend.
+    ///
+    /// # Errors
+    /// A [`NetError`] naming `net.arch` when `T` does not build that architecture.
+    pub fn init(net: &ResolvedNet, seed: u64, device: &Device) -> Result<Self, NetError> {
+        let mut rng = StdRng::seed_from_u64(seed);
+        let (trunk, policy, values) = T::init(net, &mut rng, device)?;
+        Ok(Self {
+            trunk,
+            policy,
+            values,
+            num_actions: net.num_actions(),
+            num_heads: net.num_heads(),
+            obs_hwc: net.obs_hwc(),
+            obs_scale: net.config().obs_scale,
+        })
     }
 
     /// The layout [`ActorCritic::forward`] expects its observation tensor in.
@@ -193,7 +143,7 @@ impl ActorCritic {
     /// # Shapes
     /// `obs` in [`ActorCritic::input_layout`] (e.g. `[B, C, H, W]`) `-> (logits [B, A], values [B, H])`
     pub fn forward(&self, obs: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
-        // Shared trunks: one feature, cloned (a handle, not a copy); APDAC: one per branch.
+        // Shared trunks: one feature, cloned (a handle, not a copy); two-branch trunks: one each.
         let (h_policy, h_value) = self.trunk.features(obs); // [B, F] each
         let logits = self.policy.forward(h_policy); // [B, A]
         let values = self.values.forward(h_value); // [B, H]

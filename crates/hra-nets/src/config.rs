@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::{apdac, minigrid_cnn};
+use crate::{minigrid_cnn, squeeze_excite::SE_REDUCTION};
 
 /// Which trunk the network uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -111,7 +111,7 @@ impl NetError {
     }
 }
 
-/// A [`NetConfig`] checked against the shapes it is built for; [`ResolvedNet::init`] builds it.
+/// A [`NetConfig`] checked against the shapes it is built for; [`crate::ActorCritic::init`] builds it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResolvedNet {
     config: NetConfig,
@@ -184,15 +184,14 @@ impl NetConfig {
                 }
                 // The SE blocks see stage 2's channels (the branch input) and the branch channels;
                 // their bottleneck is C / 8 units, rounded down.
-                if self.channels[1] < apdac::SE_REDUCTION || self.channels[2] < apdac::SE_REDUCTION
-                {
+                if self.channels[1] < SE_REDUCTION || self.channels[2] < SE_REDUCTION {
                     return Err(NetError::new(
                         NetField::Channels,
                         format!(
                             "`apdac`'s SE attention needs at least {r} channels in stage 2 and \
                              in the branches (bottleneck C/{r}); got {:?}, e.g. use [16, 32, 32]",
                             self.channels,
-                            r = apdac::SE_REDUCTION
+                            r = SE_REDUCTION
                         ),
                     ));
                 }

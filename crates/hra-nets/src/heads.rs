@@ -12,8 +12,10 @@ use crate::layers::{self, Init};
 /// Linear(64 → A)` (rl-starter-files).
 #[derive(Module, Debug)]
 pub struct PolicyHead {
-    pub(crate) hidden: Option<Linear>,
-    pub(crate) out: Linear,
+    /// The rl-starter-files hidden layer (`Linear(F → 64)`, then tanh); `None` for IMPALA.
+    pub hidden: Option<Linear>,
+    /// The logits layer.
+    pub out: Linear,
 }
 
 impl PolicyHead {
@@ -32,8 +34,10 @@ impl PolicyHead {
 /// `Linear(F→64) → tanh → Linear(64 → H)` (rl-starter-files).
 #[derive(Module, Debug)]
 pub struct ValueHeads {
-    pub(crate) hidden: Option<Linear>,
-    pub(crate) out: Linear,
+    /// The rl-starter-files hidden layer (`Linear(F → 64)`, then tanh); `None` for IMPALA.
+    pub hidden: Option<Linear>,
+    /// The values layer, one output per head.
+    pub out: Linear,
 }
 
 impl ValueHeads {
@@ -48,9 +52,9 @@ impl ValueHeads {
     }
 }
 
-/// The one-layer heads of the IMPALA and APDAC nets (§1.3), drawn in the author's module order:
+/// The one-layer heads of the IMPALA net and of hra-apdac's APDAC net (§1.3), drawn in the author's module order:
 /// critic `Linear(hidden → H)` orthogonal gain 1, then actor `Linear(hidden → A)` gain 0.01.
-pub(crate) fn linear_heads(
+pub fn linear_heads(
     hidden: usize,
     num_actions: usize,
     num_heads: usize,

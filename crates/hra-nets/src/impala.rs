@@ -16,7 +16,7 @@ use crate::nhwc_ops;
 ///
 /// # Shapes
 /// `x: [B, H, W, C] -> [B, H, W, O]`
-pub(crate) fn conv3x3_nhwc(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
+pub fn conv3x3_nhwc(conv: &Conv2d, x: Tensor<4>) -> Tensor<4> {
     let bias = conv.bias.as_ref().expect("the IMPALA convs have a bias");
     nhwc_ops::conv3x3_same(x, conv.weight.val(), bias.val())
 }
@@ -72,7 +72,8 @@ pub struct ConvSequence {
 }
 
 impl ConvSequence {
-    pub(crate) fn new(
+    /// A stage `cin → c`: conv 3×3, max-pool 3/2/1, two [`ResBlock`]s, drawn in that order.
+    pub fn new(
         cin: usize,
         cout: usize,
         relu_skip: bool,

@@ -1,4 +1,5 @@
-//! Building Conv2d / Linear modules from host-drawn weights (see [`crate::init`]).
+//! Building Conv2d / Linear modules from host-drawn weights (see [`crate::init`]): the
+//! building blocks every trunk draws its layers with, hra-apdac's included.
 
 use burn::module::Param;
 use burn::nn::conv::{Conv2d, Conv2dConfig};
@@ -10,7 +11,7 @@ use crate::init;
 
 /// How a layer's weights are drawn.
 #[derive(Debug, Clone, Copy)]
-pub(crate) enum Init {
+pub enum Init {
     /// Xavier uniform weights (gain 1), zero bias: the author's IMPALA convs (§1.3).
     XavierZeroBias,
     /// Orthogonal weights with this gain, zero bias: the author's fc / critic / actor (§1.3).
@@ -22,7 +23,7 @@ pub(crate) enum Init {
 }
 
 /// A `k×k` conv `cin → cout` with bias and symmetric `pad` (burn.md G2: four-value padding).
-pub(crate) fn conv(
+pub fn conv(
     cin: usize,
     cout: usize,
     k: usize,
@@ -70,13 +71,7 @@ pub(crate) fn conv_weights(
 }
 
 /// A Linear `d_in → d_out` with zero or default bias, weights stored `[d_in, d_out]` (G11).
-pub(crate) fn linear(
-    d_in: usize,
-    d_out: usize,
-    how: Init,
-    rng: &mut StdRng,
-    device: &Device,
-) -> Linear {
+pub fn linear(d_in: usize, d_out: usize, how: Init, rng: &mut StdRng, device: &Device) -> Linear {
     let weight = linear_weight(d_in, d_out, how, rng, device);
     let bias = match how {
         Init::TorchDefault => init::torch_default_uniform(rng, d_out, d_in),
@@ -90,7 +85,7 @@ pub(crate) fn linear(
 
 /// A Linear `d_in → d_out` without bias (APDAC's SE layers), weights stored `[d_in, d_out]`; only
 /// the weight is drawn (PyTorch's `bias=False` layers draw nothing for a bias).
-pub(crate) fn linear_no_bias(
+pub fn linear_no_bias(
     d_in: usize,
     d_out: usize,
     how: Init,

@@ -324,3 +324,13 @@ fn impala_and_minigrid_cnn_weights_are_golden() {
         assert!((a - b).abs() <= 1e-4 * b.abs() + 1e-10, "{a} vs {b}");
     }
 }
+
+#[test]
+fn apdac_is_selected_by_its_serde_name() {
+    // `net.arch = "apdac"` in a run config (kebab-case like "minigrid-cnn").
+    use serde::Deserialize;
+    use serde::de::IntoDeserializer;
+    use serde::de::value::{Error, StrDeserializer};
+    let de: StrDeserializer<'_, Error> = "apdac".into_deserializer();
+    assert_eq!(Arch::deserialize(de), Ok(Arch::Apdac));
+}

@@ -7,7 +7,7 @@
 
 use burn::prelude::*;
 use hra_envs::{EnvError, EpisodeStats, LevelSampler, ObsMode, StepBuffers, VecEnv, VecEnvConfig};
-use hra_nets::ActorCritic;
+use hra_nets::{ActorCritic, TrunkModule};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
@@ -39,8 +39,8 @@ pub struct EvalSpec {
 ///
 /// # Errors
 /// The environments cannot be built (unknown id, bad level range) or a level generator gave up.
-pub fn evaluate(
-    model: &ActorCritic,
+pub fn evaluate<T: TrunkModule>(
+    model: &ActorCritic<T>,
     device: &Device,
     spec: &EvalSpec,
 ) -> Result<Vec<EpisodeStats>, EnvError> {
@@ -63,8 +63,8 @@ pub struct EvalMoment<'a> {
 ///
 /// # Errors
 /// As [`evaluate`].
-pub fn evaluate_observed(
-    model: &ActorCritic,
+pub fn evaluate_observed<T: TrunkModule>(
+    model: &ActorCritic<T>,
     device: &Device,
     spec: &EvalSpec,
     mut observe: impl FnMut(EvalMoment<'_>),

@@ -38,5 +38,5 @@ pub use hra_core::{AdvantageMode, GammaReading, Hyperbolic, RiemannRule};
 pub use step::{Minibatch, MinibatchStats, NonFinite, PpoStep, StepPhases};
 pub use trainer::{
     Checkpoint, PhaseTimes, ResolvedTrainer, Rollout, ScalerState, Trainer, TrainerConfig,
-    TrainerState, UpdateMetrics, load_policy,
+    TrainerOn, TrainerState, UpdateMetrics, load_policy,
 };

@@ -5,13 +5,13 @@
 //! statistics back with [`host`] too.
 
 use burn::prelude::*;
-use hra_nets::ActorCritic;
+use hra_nets::{ActorCritic, TrunkModule};
 use rand::Rng;
 use rand_chacha::ChaCha12Rng;
 
 /// Runs the plain-device policy on a batch of u8 observations; returns `(logits [B·A], values [B·H])`.
-pub(crate) fn infer(
-    model: &ActorCritic,
+pub(crate) fn infer<T: TrunkModule>(
+    model: &ActorCritic<T>,
     obs: &[u8],
     batch: usize,
     device: &Device,

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
-use hra_nets::ActorCritic;
+use hra_nets::{ActorCritic, Trunk, TrunkModule};
 
 use crate::policy::host;
 use crate::{PpoConfig, clip, losses};
@@ -121,19 +121,21 @@ impl AddAssign for StepPhases {
 
 /// The network being trained, its Adam state and the `ppo` section's loss and clipping
 /// coefficients: what a PPO minibatch step changes and reads.
-pub struct PpoStep {
+///
+/// Generic over the network's trunk (hra-nets' [`Trunk`] by default, hra-apdac's for APDAC).
+pub struct PpoStep<T: TrunkModule = Trunk> {
     /// `None` only while a step runs (Burn's optimizer takes the module by value).
-    model: Option<ActorCritic>,
+    model: Option<ActorCritic<T>>,
     optim: ModuleOptimizer,
     /// The autodiff device the network lives on.
     device: Device,
     ppo: PpoConfig,
 }
 
-impl PpoStep {
+impl<T: TrunkModule> PpoStep<T> {
     /// Trains `model`, built on `device.autodiff()`, with a fresh Adam of `ppo.adam_eps` and
     /// `ppo`'s clip, value-loss, entropy and gradient-norm coefficients.
-    pub fn new(model: ActorCritic, ppo: &PpoConfig, device: &Device) -> Self {
+    pub fn new(model: ActorCritic<T>, ppo: &PpoConfig, device: &Device) -> Self {
         Self {
             model: Some(model),
             optim: fresh_adam(ppo),
@@ -143,7 +145,7 @@ impl PpoStep {
     }
 
     /// The network (on the autodiff device).
-    pub fn model(&self) -> &ActorCritic {
+    pub fn model(&self) -> &ActorCritic<T> {
         self.model
             .as_ref()
             .expect("the model is only taken out during a step")
@@ -151,7 +153,7 @@ impl PpoStep {
 
     /// Replaces the network, moved to the autodiff device; Adam's state is kept, so the new
     /// network must have the same structure.
-    pub fn set_model(&mut self, model: ActorCritic) {
+    pub fn set_model(&mut self, model: ActorCritic<T>) {
         self.model = Some(model.fork(&self.device));
     }
 

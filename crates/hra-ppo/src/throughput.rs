@@ -11,7 +11,7 @@
 use std::time::Instant;
 
 use burn::prelude::*;
-use hra_nets::{ActorCritic, NetConfig, NetError};
+use hra_nets::{ActorCritic, NetConfig, NetError, Trunk, TrunkModule};
 
 use crate::PpoConfig;
 pub use crate::step::StepPhases;
@@ -32,6 +32,16 @@ pub struct Workload {
     pub batch: usize,
 }
 
+impl Workload {
+    /// The network checked against the workload's shapes.
+    ///
+    /// # Errors
+    /// The network does not fit the shapes ([`NetConfig::resolve`]).
+    pub fn resolve(&self) -> Result<hra_nets::ResolvedNet, NetError> {
+        self.net.resolve(self.obs_hwc, self.actions, self.heads)
+    }
+}
+
 /// Synthetic inputs of a step.
 fn synthetic_batch(w: &Workload) -> Minibatch {
     let (b, a, h) = (w.batch, w.actions, w.heads);
@@ -49,28 +59,22 @@ fn synthetic_batch(w: &Workload) -> Minibatch {
     }
 }
 
-/// The trainer's PPO step of one minibatch, repeated on the same data.
-pub struct TrainStep {
-    step: PpoStep,
+/// The trainer's PPO step of one minibatch, repeated on the same data, on a network of trunk `T`
+/// (hra-nets' [`Trunk`] by default; `hra_apdac::Trunk` for APDAC).
+pub struct TrainStep<T: TrunkModule = Trunk> {
+    step: PpoStep<T>,
     batch: Minibatch,
     learning_rate: f64,
 }
 
-impl TrainStep {
+impl<T: TrunkModule> TrainStep<T> {
     /// The network of `workload` (seed 0) on `device`'s autodiff device, trained with `ppo`'s
     /// coefficients, Adam epsilon and (constant) learning rate.
     ///
     /// # Errors
     /// The network does not fit the workload's shapes.
     pub fn new(workload: &Workload, ppo: &PpoConfig, device: &Device) -> Result<Self, NetError> {
-        let model = ActorCritic::new(
-            &workload.net,
-            workload.obs_hwc,
-            workload.actions,
-            workload.heads,
-            0,
-            &device.clone().autodiff(),
-        )?;
+        let model = ActorCritic::init(&workload.resolve()?, 0, &device.clone().autodiff())?;
         Ok(Self {
             step: PpoStep::new(model, ppo, device),
             batch: synthetic_batch(workload),
@@ -95,29 +99,23 @@ impl TrainStep {
     }
 }
 
-/// Rollout inference: the forward pass on a plain device, logits and values read back.
-pub struct Inference {
+/// Rollout inference: the forward pass on a plain device, logits and values read back, on a
+/// network of trunk `T`.
+pub struct Inference<T: TrunkModule = Trunk> {
     workload: Workload,
     device: Device,
-    model: ActorCritic,
+    model: ActorCritic<T>,
     obs: Vec<u8>,
 }
 
-impl Inference {
+impl<T: TrunkModule> Inference<T> {
     /// The network of `workload` (seed 0) on `device`.
     ///
     /// # Errors
     /// The network does not fit the workload's shapes.
     pub fn new(workload: &Workload, device: &Device) -> Result<Self, NetError> {
         Ok(Self {
-            model: ActorCritic::new(
-                &workload.net,
-                workload.obs_hwc,
-                workload.actions,
-                workload.heads,
-                0,
-                device,
-            )?,
+            model: ActorCritic::init(&workload.resolve()?, 0, device)?,
             device: device.clone(),
             obs: synthetic_batch(workload).obs,
             workload: workload.clone(),
@@ -214,7 +212,7 @@ mod tests {
 
     #[test]
     fn inference_and_blocks() {
-        let mut infer = Inference::new(&small(), &Device::flex()).expect("net");
+        let mut infer = Inference::<Trunk>::new(&small(), &Device::flex()).expect("net");
         let mut calls = 0;
         let blocks = time_blocks(1, 3, 0.0, || {
             infer.run();
@@ -232,7 +230,7 @@ mod tests {
     fn a_workload_the_net_cannot_take_is_an_error() {
         let mut w = small();
         w.net.channels = vec![];
-        assert!(TrainStep::new(&w, &PpoConfig::default(), &Device::flex()).is_err());
-        assert!(Inference::new(&w, &Device::flex()).is_err());
+        assert!(TrainStep::<Trunk>::new(&w, &PpoConfig::default(), &Device::flex()).is_err());
+        assert!(Inference::<Trunk>::new(&w, &Device::flex()).is_err());
     }
 }

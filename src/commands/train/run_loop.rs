@@ -1,20 +1,36 @@
 //! The run loop of `hra train` once the run directory exists: build the trainer, then update,
-//! evaluate and checkpoint as the [`Schedule`] says, handing every output to [`Outputs`].
+//! evaluate and checkpoint as the [`Schedule`] says, handing every output to [`Outputs`]. The
+//! trainer's network type follows `algo` (PPO: hra-nets' trunks; APDAC: hra-apdac's), picked once
+//! in [`run_loop`]; the loop itself is one generic function.
 
 use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_ppo::{Checkpoint, PpoError, Trainer};
+use hra_nets::TrunkModule;
+use hra_ppo::{Checkpoint, PpoError, TrainerOn};
 
 use super::schedule::Schedule;
 use super::sink::{Outputs, RunFacts};
-use crate::config::ResolvedRun;
+use crate::config::{Algo, ResolvedRun};
 use crate::run_dir::{EvalRow, Split, checkpoint};
 use crate::{InputError, TrainingStopped, evaluation};
 
-/// Trains `run` in `run_dir` from the start or `from` a checkpoint to its last update.
+/// Trains `run` in `run_dir` from the start or `from` a checkpoint to its last update, on the
+/// network type of its `algo`.
 pub(super) fn run_loop(
+    run: ResolvedRun,
+    run_dir: &Path,
+    from: Option<Checkpoint>,
+) -> Result<ExitCode> {
+    match run.config.algo {
+        Algo::Ppo => train::<hra_nets::Trunk>(run, run_dir, from),
+        Algo::Apdac => train::<hra_apdac::Trunk>(run, run_dir, from),
+    }
+}
+
+/// [`run_loop`] on the trunk type `T`.
+fn train<T: TrunkModule>(
     run: ResolvedRun,
     run_dir: &Path,
     from: Option<Checkpoint>,
@@ -28,8 +44,8 @@ pub(super) fn run_loop(
     let device = crate::backend::device(cfg.backend).map_err(InputError::new)?;
     let venv = hra_envs::VecEnv::new(&vec_env).context("building the environments")?;
     let mut trainer = match &from {
-        None => Trainer::new(trainer, venv, device),
-        Some(c) => Trainer::resume(trainer, venv, device, c),
+        None => TrainerOn::<T>::new(trainer, venv, device),
+        Some(c) => TrainerOn::<T>::resume(trainer, venv, device, c),
     }
     .map_err(|e| InputError::new(format!("{e}")))?;
     let total = trainer.total_updates();

@@ -1,33 +1,38 @@
 //! A trainer's saved state: [`Checkpoint`] ([`TrainerState`] plus the network and Adam as
-//! burnpack bytes), written by [`Trainer::checkpoint`] between updates and continued from by
-//! [`Trainer::resume`] as if the run had never stopped; [`load_policy`] reads a checkpoint's
+//! burnpack bytes), written by [`TrainerOn::checkpoint`] between updates and continued from by
+//! [`TrainerOn::resume`] as if the run had never stopped; [`load_policy`] reads a checkpoint's
 //! network alone (`hra eval`).
 
 use std::time::Instant;
 
 use burn::prelude::*;
 use hra_envs::{AchievementTally, EpisodeStats, VecEnv, VecEnvState};
-use hra_nets::ActorCritic;
+use hra_nets::{ActorCritic, TrunkModule};
 use serde::{Deserialize, Serialize};
 
-use super::{ResolvedTrainer, Trainer};
-use crate::PpoError;
+use super::{ResolvedTrainer, TrainerOn};
+use crate::{ConfigError, PpoError};
 
 /// The network of a checkpoint on a plain `device`, built from `resolved` (e.g. for `hra eval`).
 ///
 /// # Errors
 /// [`PpoError::Checkpoint`] if the bytes are not a network record or the record does not fit
 /// the resolved network (another architecture, other shapes).
-pub fn load_policy(
+pub fn load_policy<T: TrunkModule>(
     resolved: &ResolvedTrainer,
     model: &[u8],
     device: &Device,
-) -> Result<ActorCritic, PpoError> {
-    with_record(resolved.net().init(resolved.config().seed, device), model)
+) -> Result<ActorCritic<T>, PpoError> {
+    let net = ActorCritic::init(resolved.net(), resolved.config().seed, device)
+        .map_err(ConfigError::from)?;
+    with_record(net, model)
 }
 
 /// `model` with the parameters of a network record's bytes (`Module::into_record`).
-fn with_record(model: ActorCritic, record: &[u8]) -> Result<ActorCritic, PpoError> {
+fn with_record<T: TrunkModule>(
+    model: ActorCritic<T>,
+    record: &[u8],
+) -> Result<ActorCritic<T>, PpoError> {
     let record =
         burn::store::ModuleRecord::from_bytes(burn::tensor::Bytes::from_bytes_vec(record.to_vec()))
             .map_err(|e| PpoError::Checkpoint(format!("the network record is unreadable: {e}")))?;
@@ -86,7 +91,7 @@ pub struct Checkpoint {
     pub optim: Vec<u8>,
 }
 
-impl Trainer {
+impl<T: TrunkModule> TrainerOn<T> {
     /// Everything needed to continue this run exactly (between updates).
     ///
     /// # Errors
@@ -126,13 +131,13 @@ impl Trainer {
         })
     }
 
-    /// A trainer that continues from `checkpoint` as if it had never stopped: [`Trainer::new`],
+    /// A trainer that continues from `checkpoint` as if it had never stopped: [`TrainerOn::new`],
     /// then the network, optimizer, RNG position, counters, scaler, episode window and
     /// environments of the checkpoint.
     ///
     /// # Errors
     /// [`PpoError::Checkpoint`] naming what does not fit (another network, another number of
-    /// envs, a replay that differs); see [`Trainer::new`] for the rest.
+    /// envs, a replay that differs); see [`TrainerOn::new`] for the rest.
     pub fn resume(
         resolved: ResolvedTrainer,
         venv: VecEnv,

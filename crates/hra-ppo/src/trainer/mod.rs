@@ -1,6 +1,6 @@
 //! The PPO training loop with HRA advantages (algorithms.md §1.4, §4.4, §5).
 //!
-//! [`Trainer::update`] runs one iteration and reads top to bottom in numbered phases:
+//! [`TrainerOn::update`] runs one iteration and reads top to bottom in numbered phases:
 //! `1. collect` (plain-device policy copy, host-side sampling), `2. advantages (hra-core)`,
 //! `3. update epochs` (autodiff device, one [`PpoStep`] per minibatch), `4. log`.
 //! Rollout storage, GAE and minibatch assembly live on the host as plain `Vec`s (burn.md §8:
@@ -11,8 +11,8 @@
 //! * `rollout.rs`: [`Rollout`], the time-major rollout storage, and minibatch gathering;
 //! * `update.rs`: phase 3, the epochs and minibatches around [`PpoStep::run`], and their sums;
 //! * `metrics.rs`: [`UpdateMetrics`] (a `metrics.csv` row) and [`PhaseTimes`];
-//! * `checkpoint.rs`: [`Checkpoint`] / [`TrainerState`], [`Trainer::checkpoint`],
-//!   [`Trainer::resume`] and [`load_policy`].
+//! * `checkpoint.rs`: [`Checkpoint`] / [`TrainerState`], [`TrainerOn::checkpoint`],
+//!   [`TrainerOn::resume`] and [`load_policy`].
 //!
 //! The minibatch step itself is [`crate::step`]; acting and sampling are the crate's `policy`
 //! module, shared with evaluation.
@@ -29,7 +29,7 @@ use std::time::Instant;
 use burn::prelude::*;
 use hra_core::{GaeInputs, ResolvedHeads, RewardScaler};
 use hra_envs::{AchievementRates, AchievementTally, EpisodeStats, StepBuffers, VecEnv};
-use hra_nets::ActorCritic;
+use hra_nets::{ActorCritic, Trunk, TrunkModule};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
@@ -38,11 +38,14 @@ pub use metrics::{PhaseTimes, UpdateMetrics};
 pub use resolve::{ResolvedTrainer, TrainerConfig};
 pub use rollout::Rollout;
 
-use crate::PpoError;
 use crate::policy::{infer, sample};
 use crate::step::PpoStep;
+use crate::{ConfigError, PpoError};
 
-/// PPO + HRA trainer over a pool of environments on one Burn device.
+/// PPO + HRA trainer over a pool of environments on one Burn device, training an
+/// [`ActorCritic`] on the trunk `T` (statically dispatched: one trainer's code for every network).
+/// [`Trainer`] is the one on hra-nets' [`Trunk`] (IMPALA, the MiniGrid CNN);
+/// `hra_apdac::ApdacTrainer` the one on the APDAC network.
 ///
 /// ```
 /// use burn::prelude::*;
@@ -64,7 +67,7 @@ use crate::step::PpoStep;
 /// assert!(m.policy_loss.is_finite());
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
-pub struct Trainer {
+pub struct TrainerOn<T: TrunkModule> {
     cfg: TrainerConfig,
     heads: ResolvedHeads,
     obs_len: usize,
@@ -72,7 +75,7 @@ pub struct Trainer {
     /// The plain device the policy acts on.
     device: Device,
     /// The network on the autodiff device, its Adam state and the minibatch step.
-    learner: PpoStep,
+    learner: PpoStep<T>,
     venv: VecEnv,
     /// The vector env's step outputs; `step.obs` is what the policy acts on next.
     step: StepBuffers,
@@ -97,11 +100,15 @@ pub struct Trainer {
 }
 
 /// The trainer's random stream of a run seed.
+/// The PPO trainer on hra-nets' trunks ([`Trunk`]: IMPALA and the MiniGrid CNN), the network of
+/// every `algo = "ppo"` run.
+pub type Trainer = TrainerOn<Trunk>;
+
 fn trainer_rng(seed: u64) -> ChaCha12Rng {
     ChaCha12Rng::seed_from_u64(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15).wrapping_add(1))
 }
 
-impl Trainer {
+impl<T: TrunkModule> TrainerOn<T> {
     /// Builds the network on `device.autodiff()` from a resolved config; `venv` (already reset,
     /// with its level sampler and seed) supplies the environments.
     ///
@@ -125,11 +132,9 @@ impl Trainer {
         }
         let h = heads.head_gammas.len();
         let obs_len = env.obs_len();
-        let learner = PpoStep::new(
-            net.init(cfg.seed, &device.clone().autodiff()),
-            &cfg.ppo,
-            &device,
-        );
+        let model = ActorCritic::init(&net, cfg.seed, &device.clone().autodiff())
+            .map_err(ConfigError::from)?;
+        let learner = PpoStep::new(model, &cfg.ppo, &device);
         let (t, n) = (cfg.ppo.num_steps, cfg.ppo.num_envs);
         let step = StepBuffers::new(&venv);
         let all_episodes = venv
@@ -159,10 +164,10 @@ impl Trainer {
         })
     }
 
-    /// [`TrainerConfig::resolve`] against `venv`'s spec, then [`Trainer::new`].
+    /// [`TrainerConfig::resolve`] against `venv`'s spec, then [`TrainerOn::new`].
     ///
     /// # Errors
-    /// [`PpoError::Config`] naming the bad field; see [`Trainer::new`] for the rest.
+    /// [`PpoError::Config`] naming the bad field; see [`TrainerOn::new`] for the rest.
     pub fn from_config(cfg: TrainerConfig, venv: VecEnv, device: Device) -> Result<Self, PpoError> {
         let resolved = cfg.resolve(venv.spec())?;
         Self::new(resolved, venv, device)
@@ -198,18 +203,18 @@ impl Trainer {
     }
 
     /// The current network (on the autodiff device).
-    pub fn model(&self) -> &ActorCritic {
+    pub fn model(&self) -> &ActorCritic<T> {
         self.learner.model()
     }
 
     /// Replaces the network (e.g. a constant-value critic in analytic tests). The optimizer state
     /// is kept; the new module must have the same structure.
-    pub fn set_model(&mut self, model: ActorCritic) {
+    pub fn set_model(&mut self, model: ActorCritic<T>) {
         self.learner.set_model(model);
     }
 
     /// A plain-device copy of the current network (no autodiff graph), e.g. for evaluation.
-    pub fn policy(&self) -> ActorCritic {
+    pub fn policy(&self) -> ActorCritic<T> {
         self.model().valid()
     }
 

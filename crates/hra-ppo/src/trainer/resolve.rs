@@ -50,7 +50,7 @@ impl Default for TrainerConfig {
 impl TrainerConfig {
     /// Checks every field against the environment it will train on and computes what training
     /// needs: head discounts and weights, the network's shapes, the reward scaler, the number of
-    /// updates. This is the only validation; [`super::Trainer::new`] takes the result as it is.
+    /// updates. This is the only validation; [`super::TrainerOn::new`] takes the result as it is.
     ///
     /// # Errors
     /// A [`ConfigError`] naming the field ([`TrainerField`]) and the fix.

@@ -1,10 +1,12 @@
-//! Phase 3 of [`Trainer::update`], the update epochs (algorithms.md §1.4 step 5): a fresh
+//! Phase 3 of [`TrainerOn::update`], the update epochs (algorithms.md §1.4 step 5): a fresh
 //! permutation of the rollout per epoch, minibatches gathered on the host, one [`PpoStep::run`]
 //! each; and the minibatch statistics summed for the update's metrics.
 
 use rand::seq::SliceRandom;
 
-use super::Trainer;
+use hra_nets::TrunkModule;
+
+use super::TrainerOn;
 use crate::PpoError;
 #[cfg(doc)]
 use crate::step::PpoStep;
@@ -56,7 +58,7 @@ impl MinibatchSums {
     }
 }
 
-impl Trainer {
+impl<T: TrunkModule> TrainerOn<T> {
     /// Runs `ppo.epochs` passes of PPO steps over the rollout in `self.buf` (its advantages and
     /// returns already computed); returns the learning rate used and the summed statistics.
     ///

@@ -1,13 +1,16 @@
 //! APDAC network tests (algorithms.md §2.1, §2.3): parameter counts, shapes, the SE block by hand,
 //! SE init, gradient routing through the two branches, resolve errors, seeded determinism and
-//! backend agreement.
+//! backend agreement; the NHWC path against Burn's (moved whole from hra-nets with the network).
+#![allow(deprecated)] // Device::ndarray: burn-ndarray is deprecated upstream, still supported here.
 
 use super::*;
-use crate::apdac::{ApdacBranch, AttnResBlock, SqueezeExcite};
+use crate::net::{ApdacBranch, AttnResBlock};
 use burn::module::{ModuleVisitor, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
-use burn::tensor::Gradients;
+use burn::tensor::{Distribution, Gradients};
+use hra_nets::squeeze_excite::SqueezeExcite;
+use hra_nets::{Arch, InputLayout, NetConfig, NetField, TrunkModule, obs_to_tensor};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -26,14 +29,15 @@ fn floats<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().try_into_vec_as::<f32>().expect("f32 data")
 }
 
-fn net(hwc: [usize; 3], actions: usize, heads: usize, seed: u64, d: &Device) -> ActorCritic {
-    ActorCritic::new(&apdac(), hwc, actions, heads, seed, d).expect("valid apdac net")
+fn net(hwc: [usize; 3], actions: usize, heads: usize, seed: u64, d: &Device) -> ApdacNet {
+    let resolved = apdac()
+        .resolve(hwc, actions, heads)
+        .expect("valid apdac config");
+    ApdacNet::init(&resolved, seed, d).expect("valid apdac net")
 }
 
-fn parts(net: &ActorCritic) -> &ApdacTrunk {
-    let Trunk::Apdac(t) = &net.trunk else {
-        panic!("apdac trunk")
-    };
+fn parts(net: &ApdacNet) -> &ApdacTrunk {
+    let Trunk::Apdac(t) = &net.trunk;
     t
 }
 
@@ -91,8 +95,8 @@ fn apdac_parameter_counts_match_the_author_net_on_64x64() {
 #[test]
 fn apdac_parameter_counts_on_56x56() {
     // MiniGrid RGB: 56 → 28 → 14 → 7, fc input 32·7·7 = 1568; only the fcs change.
-    assert_eq!(apdac::flat_size([56, 56], 32), 1_568);
-    assert_eq!(apdac::flat_size([64, 64], 32), 2_048);
+    assert_eq!(crate::net::flat_size([56, 56], 32), 1_568);
+    assert_eq!(crate::net::flat_size([64, 64], 32), 2_048);
     let fc = 1_568 * 256 + 256; // 401,664
     let one = net([56, 56, 3], 15, 1, 0, &flex());
     let t = parts(&one);
@@ -130,7 +134,7 @@ fn apdac_output_shapes_and_layout() {
             assert_eq!(floats(t.policy_feature(x.clone())), fp);
             assert_eq!(floats(t.value_feature(x.clone())), fv);
             assert_eq!(
-                floats(net.trunk.forward(x.clone())),
+                floats(TrunkModule::forward(&net.trunk, x.clone())),
                 fp,
                 "Trunk::forward = actor's"
             );
@@ -322,7 +326,7 @@ fn is_nonzero(g: &Option<Vec<f32>>) -> bool {
 }
 
 /// Forward on a fresh graph, backward of `w_logits · Σ logits·gl + w_values · Σ values·gv`.
-fn part_grads(net: &ActorCritic, w_logits: f32, w_values: f32, d: &Device) -> PartGrads {
+fn part_grads(net: &ApdacNet, w_logits: f32, w_values: f32, d: &Device) -> PartGrads {
     let (b, hwc) = (3, [12, 12, 3]);
     let obs: Vec<u8> = (0..b * 12 * 12 * 3).map(|i| (i * 37 % 251) as u8).collect();
     let x = obs_to_tensor(&obs, b, hwc, 1.0 / 255.0, InputLayout::Nchw, d);
@@ -461,10 +465,8 @@ fn apdac_resolve_errors_name_the_fix() {
         channels: vec![4, 12, 20],
         ..apdac()
     };
-    let n = cfg
-        .resolve([8, 8, 3], 4, 2)
-        .expect("valid")
-        .init(0, &flex());
+    let n = ApdacNet::init(&cfg.resolve([8, 8, 3], 4, 2).expect("valid"), 0, &flex())
+        .expect("an apdac net");
     assert_eq!(parts(&n).value.se_pool.fc1.weight.val().dims(), [20, 2]);
     assert_eq!(parts(&n).value.se_in.fc1.weight.val().dims(), [12, 1]);
     let err = NetConfig {
@@ -476,16 +478,6 @@ fn apdac_resolve_errors_name_the_fix() {
     assert_eq!(err.field, NetField::Hidden);
     // A 1×1 observation still works (every stage keeps one pixel).
     assert!(apdac().resolve([1, 1, 3], 15, 1).is_ok());
-}
-
-#[test]
-fn apdac_is_selected_by_its_serde_name() {
-    // `net.arch = "apdac"` in a run config (kebab-case like "minigrid-cnn").
-    use serde::Deserialize;
-    use serde::de::IntoDeserializer;
-    use serde::de::value::{Error, StrDeserializer};
-    let de: StrDeserializer<'_, Error> = "apdac".into_deserializer();
-    assert_eq!(Arch::deserialize(de), Ok(Arch::Apdac));
 }
 
 #[test]
@@ -524,5 +516,57 @@ fn apdac_flex_and_ndarray_agree_on_the_same_seed() {
     assert_eq!((lf.len(), vf.len()), (14, 6));
     for (a, b) in lf.iter().chain(&vf).zip(ln.iter().chain(&vn)) {
         assert!((a - b).abs() <= 1e-4 * (1.0 + a.abs()), "{a} vs {b}");
+    }
+}
+
+fn devices() -> Vec<Device> {
+    vec![Device::flex(), Device::ndarray()]
+}
+
+/// `max |a − b| / max |b|`.
+fn rel_err<const D: usize>(a: &Tensor<D>, b: &Tensor<D>) -> f32 {
+    assert_eq!(a.dims(), b.dims());
+    let (a, b) = (floats(a.clone()), floats(b.clone()));
+    let scale = b.iter().fold(0f32, |m, v| m.max(v.abs())).max(1e-12);
+    a.iter()
+        .zip(&b)
+        .fold(0f32, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+/// The APDAC trunk (shared stages, two attention branches) on the NHWC path equals its Burn
+/// path, forward and backward.
+#[test]
+fn apdac_trunk_nhwc_equals_burn_path() {
+    for device in devices() {
+        let device = device.autodiff();
+        let mut rng = StdRng::seed_from_u64(11);
+        let trunk = ApdacTrunk::new(3, [20, 20], [16, 32, 32], 64, true, &mut rng, &device);
+        let x = Tensor::<4>::random([4, 3, 20, 20], Distribution::Normal(0.0, 1.0), &device)
+            .require_grad();
+        // Burn path: the NCHW modules called directly.
+        let shared = trunk.shared(x.clone());
+        let (ref_p, ref_v) = (
+            trunk.policy.forward(shared.clone()),
+            trunk.value.forward(shared),
+        );
+        let probe_p = Tensor::<2>::random(ref_p.dims(), Distribution::Normal(0.0, 1.0), &device);
+        let probe_v = Tensor::<2>::random(ref_v.dims(), Distribution::Normal(0.0, 1.0), &device);
+        let loss =
+            (ref_p.clone() * probe_p.clone()).sum() + (ref_v.clone() * probe_v.clone()).sum();
+        let grads = loss.backward();
+        let ref_dx = x.grad(&grads).unwrap();
+        let ref_dw = trunk.policy.res1.conv1.weight.val().grad(&grads).unwrap();
+
+        let x2 = x.clone().detach().require_grad();
+        let (p, v) = trunk.forward(x2.clone()); // NHWC on flex and ndarray
+        assert!(rel_err(&p, &ref_p) < 1e-5, "policy feature");
+        assert!(rel_err(&v, &ref_v) < 1e-5, "value feature");
+        let grads = ((p * probe_p).sum() + (v * probe_v).sum()).backward();
+        assert!(rel_err(&x2.grad(&grads).unwrap(), &ref_dx) < 1e-5, "dx");
+        let dw = trunk.policy.res1.conv1.weight.val().grad(&grads).unwrap();
+        assert!(rel_err(&dw, &ref_dw) < 1e-5, "policy res1.conv1 dw");
+        assert!(rel_err(&trunk.value_feature(x.clone()), &ref_v) < 1e-5);
+        assert!(rel_err(&trunk.policy_feature(x), &ref_p) < 1e-5);
     }
 }

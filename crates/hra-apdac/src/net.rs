@@ -8,8 +8,10 @@
 //! branch: SE → conv 3×3 → max-pool 3/2/1 → SE → attention res block ×2 → flatten → ReLU → fc → ReLU
 //! ```
 //!
-//! The critic and actor Linears live in [`crate::ValueHeads`] / [`crate::PolicyHead`] like the
-//! other trunks' heads; [`ApdacTrunk`] returns the two branch features.
+//! The critic and actor Linears live in [`ValueHeads`] / [`PolicyHead`] like the other trunks'
+//! heads; [`ApdacTrunk`] returns the two branch features. [`Trunk`] is the [`TrunkModule`] the
+//! trainer is instantiated with (`hra_ppo::Trainer<hra_apdac::Trunk>`); the layers, the IMPALA
+//! stages, the SE block and the NHWC kernels are hra-nets' building blocks.
 //!
 //! Initialisation (§2.1): convolutions Xavier uniform with zero bias, the branch fcs orthogonal
 //! √2, critic orthogonal 1, actor orthogonal 0.01 (all as §1.3); the SE Linears (no bias) keep
@@ -18,7 +20,7 @@
 //! **Order of the RNG draws** (the author's module construction order in `ResNetBaseWithAttn`,
 //! then `APDACnet`): stage 1, stage 2, the *value* branch (SE fc1, fc2; conv; SE; res block 0:
 //! conv0, conv1, SE; res block 1), the *policy* branch (same order), the value fc, the policy fc,
-//! then (in [`crate::ResolvedNet::init`]) the critic and the actor. PyTorch re-draws the
+//! then (in [`Trunk`]'s [`TrunkModule::init`]) the critic and the actor. PyTorch re-draws the
 //! convolutions afterwards in `apply_init_`, so its stream is not reproduced bit for bit (we never
 //! claim that); what matters is that the weights are a pure function of the seed.
 
@@ -27,59 +29,18 @@ use burn::nn::PaddingConfig2d;
 use burn::nn::conv::Conv2d;
 use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::prelude::*;
-use burn::tensor::activation::{relu, sigmoid};
+use burn::tensor::activation::relu;
+use hra_nets::impala::{ConvSequence, conv3x3_nhwc, stage_out};
+use hra_nets::layers::{self, Init};
+use hra_nets::nhwc_ops;
+use hra_nets::squeeze_excite::SqueezeExcite;
+use hra_nets::{
+    Arch, InputLayout, NetError, NetField, PolicyHead, ResolvedNet, TrunkModule, ValueHeads,
+    linear_heads,
+};
 use rand::rngs::StdRng;
 
-use crate::impala::{ConvSequence, conv3x3_nhwc, stage_out};
-use crate::layers::{self, Init};
-use crate::nhwc_ops;
-
-/// SE reduction ratio `r` (§2.1): the bottleneck has `C / r` units (rounded down, as PyTorch's
-/// `c // r`).
-pub const SE_REDUCTION: usize = 8;
-
-/// Squeeze-and-excitation: mean over H and W → `Linear(C → C/8)` → ReLU → `Linear(C/8 → C)` →
-/// sigmoid → scale each channel by its gate. Both Linears have no bias.
-#[derive(Module, Debug)]
-pub struct SqueezeExcite {
-    pub(crate) fc1: Linear,
-    pub(crate) fc2: Linear,
-}
-
-impl SqueezeExcite {
-    /// Draws `fc1` then `fc2` with PyTorch's default Linear init `U(±1/sqrt(fan_in))`.
-    pub(crate) fn new(c: usize, rng: &mut StdRng, device: &Device) -> Self {
-        let mid = c / SE_REDUCTION;
-        Self {
-            fc1: layers::linear_no_bias(c, mid, Init::TorchDefault, rng, device),
-            fc2: layers::linear_no_bias(mid, c, Init::TorchDefault, rng, device),
-        }
-    }
-
-    /// # Shapes
-    /// `x: [B, C, H, W] -> [B, C, H, W]`
-    pub fn forward(&self, x: Tensor<4>) -> Tensor<4> {
-        let [b, c, _, _] = x.dims();
-        let squeezed = x.clone().flatten::<3>(2, 3).mean_dim(2).reshape([b, c]); // [B, C]
-        let z = relu(self.fc1.forward(squeezed)); // [B, C/8]
-        let gate = sigmoid(self.fc2.forward(z)).reshape([b, c, 1, 1]); // [B, C, 1, 1]
-        x * gate // [B, C, H, W] (gate broadcast over H, W)
-    }
-
-    /// [`Self::forward`] on channels-last input.
-    ///
-    /// # Shapes
-    /// `x: [B, H, W, C] -> [B, H, W, C]`
-    pub fn forward_nhwc(&self, x: Tensor<4>) -> Tensor<4> {
-        let [b, _, _, c] = x.dims();
-        let squeezed = x.clone().flatten::<3>(1, 2).mean_dim(1).reshape([b, c]); // [B, C]
-        let z = relu(self.fc1.forward(squeezed)); // [B, C/8]
-        let gate = sigmoid(self.fc2.forward(z)).reshape([b, 1, 1, c]); // [B, 1, 1, C]
-        x * gate
-    }
-}
-
-/// Residual block with attention (§2.1 step 5): [`crate::impala::ResBlock`] with an SE on the
+/// Residual block with attention (§2.1 step 5): [`hra_nets::impala::ResBlock`] with an SE on the
 /// residual branch before the add.
 ///
 /// With `relu_skip` (the author's in-place-ReLU quirk, §1.3): `s = relu(x); u = SE(conv1(relu(
@@ -319,5 +280,59 @@ impl ApdacTrunk {
         let value = self.value.forward(x.clone()); // [B, hidden]
         let policy = self.policy.forward(x); // [B, hidden]
         (policy, value)
+    }
+}
+
+/// The trunks hra-apdac builds: the APDAC network alone. An enum of one variant so the record
+/// keys of a checkpoint stay `trunk.Apdac.…`, as when the APDAC trunk was a variant of
+/// [`hra_nets::Trunk`] (old checkpoints load unchanged).
+#[derive(Module, Debug)]
+pub enum Trunk {
+    /// APDAC: shared stages, then a value and a policy branch.
+    Apdac(ApdacTrunk),
+}
+
+impl TrunkModule for Trunk {
+    fn input_layout(&self) -> InputLayout {
+        InputLayout::Nchw
+    }
+
+    /// The policy branch's feature (the value branch is not computed).
+    fn forward(&self, x: Tensor<4>) -> Tensor<2> {
+        let Trunk::Apdac(t) = self;
+        t.policy_feature(x)
+    }
+
+    /// The policy and the value branch's features.
+    fn features(&self, x: Tensor<4>) -> (Tensor<2>, Tensor<2>) {
+        let Trunk::Apdac(t) = self;
+        t.forward(x)
+    }
+
+    /// The trunk (shared stages, value branch, policy branch, fc_v, fc_p), then the critic and
+    /// the actor ([`linear_heads`]): the author's order (module docs).
+    fn init(
+        net: &ResolvedNet,
+        rng: &mut StdRng,
+        device: &Device,
+    ) -> Result<(Self, PolicyHead, ValueHeads), NetError> {
+        let cfg = net.config();
+        if cfg.arch != Arch::Apdac {
+            return Err(NetError {
+                field: NetField::Arch,
+                problem: format!(
+                    "hra_apdac::Trunk builds the APDAC network, not {:?}; set net.arch = \"apdac\" \
+                     (or build it with hra_nets::Trunk)",
+                    cfg.arch
+                ),
+            });
+        }
+        let [h, w, c] = net.obs_hwc();
+        let channels = <[usize; 3]>::try_from(cfg.channels.as_slice())
+            .expect("NetConfig::resolve checked 3 channel counts");
+        let trunk = ApdacTrunk::new(c, [h, w], channels, cfg.hidden, cfg.relu_skip, rng, device);
+        let (policy, values) =
+            linear_heads(cfg.hidden, net.num_actions(), net.num_heads(), rng, device);
+        Ok((Trunk::Apdac(trunk), policy, values))
     }
 }
