@@ -3,10 +3,11 @@
 //! and a checkpoint resumes exactly (the SE layers' Adam moments included).
 
 use burn::prelude::*;
+use hra_apdac::ApdacTrainer as Trainer;
 use hra_apdac::{APDAC_GAMMA, APDAC_HYP_K, apdac_defaults, check_algo_arch, resolve};
 use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
 use hra_nets::{Arch, NetField};
-use hra_ppo::{AdvantageMode, GammaReading, Trainer, TrainerConfig, TrainerField};
+use hra_ppo::{AdvantageMode, GammaReading, TrainerConfig, TrainerField};
 
 const ENV: &str = "MiniGrid-MultiRoom-N2-S4-v0";
 const ENVS: usize = 2;
