@@ -11,8 +11,8 @@
 //! the policy loss through the policy branch only, because that is where the network routes them.
 //!
 //! So this crate does not keep a second copy of the training loop: an APDAC run is
-//! [`hra_ppo::TrainerOn`]'s numbered phases ([`ApdacTrainer`], the trainer on [`Trunk`]: collect, advantages, update epochs, log) on the APDAC
-//! network, with every advantage mode PPO has (`ppo`, `hra-avg`, `hra-hyp`,
+//! [`hra_ppo::TrainerOn`]'s numbered phases (collect, advantages, update epochs, log) on the
+//! APDAC network ([`ApdacTrainer`], the trainer on [`Trunk`]), with every advantage mode PPO has (`ppo`, `hra-avg`, `hra-hyp`,
 //! `multi-horizon-aux`; §2.3: one value per head, GAE per head, per-head clipped value losses),
 //! and the same evaluation and checkpoints. What is APDAC's own lives here:
 //!

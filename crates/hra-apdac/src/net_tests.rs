@@ -570,3 +570,58 @@ fn apdac_trunk_nhwc_equals_burn_path() {
         assert!(rel_err(&trunk.policy_feature(x), &ref_p) < 1e-5);
     }
 }
+
+/// The checkpoint layout of APDAC runs written when the APDAC trunk was a variant of
+/// `hra_nets::Trunk`: every trunk parameter sits under `trunk.Apdac.` (the record key is the
+/// module path), so those checkpoints load into [`Trunk`].
+#[test]
+fn apdac_record_keys_stay_under_trunk_apdac() {
+    #[derive(Default)]
+    struct Paths {
+        stack: Vec<String>,
+        found: Vec<String>,
+    }
+    impl ModuleVisitor for Paths {
+        fn enter_module(&mut self, name: &str, _container_type: &str) {
+            self.stack.push(name.to_string());
+        }
+        fn exit_module(&mut self, _name: &str, _container_type: &str) {
+            self.stack.pop();
+        }
+        fn visit_float<const D: usize>(&mut self, _param: &Param<Tensor<D>>) {
+            self.found.push(self.stack.join("."));
+        }
+    }
+    let mut paths = Paths::default();
+    net([16, 16, 3], 6, 2, 0, &flex()).visit(&mut paths);
+    let trunk: Vec<&String> = paths
+        .found
+        .iter()
+        .filter(|p| p.starts_with("trunk"))
+        .collect();
+    assert!(!trunk.is_empty());
+    assert!(
+        trunk.iter().all(|p| p.starts_with("trunk.Apdac.")),
+        "{trunk:?}"
+    );
+    assert!(
+        paths
+            .found
+            .iter()
+            .any(|p| p.starts_with("trunk.Apdac.policy.res1.conv1"))
+    );
+}
+
+/// [`Trunk`] builds the APDAC network alone; another architecture is an error naming `net.arch`.
+#[test]
+fn the_apdac_trunk_refuses_other_architectures() {
+    let cfg = NetConfig {
+        arch: Arch::Impala,
+        ..NetConfig::default()
+    };
+    let resolved = cfg
+        .resolve([64, 64, 3], 15, 1)
+        .expect("a valid IMPALA config");
+    let err = ApdacNet::init(&resolved, 0, &flex()).expect_err("not APDAC");
+    assert_eq!(err.field, NetField::Arch, "{err}");
+}

@@ -16,7 +16,7 @@ use crate::{
 /// (policy and value branch) and each head reads its own; the heads are single Linears then.
 ///
 /// Generic over the trunk type so the trainer's code is one for every network, statically
-/// dispatched; the record keys are the module path (`trunk.<Variant>.…`, `policy.…`, `values.…`).
+/// dispatched. The record keys are the module path: `trunk.<Variant>.…`, `policy.…`, `values.…`.
 #[derive(Module, Debug)]
 pub struct ActorCritic<T: TrunkModule = Trunk> {
     /// The body: the actor's and the critic's features.

@@ -111,7 +111,8 @@ impl NetError {
     }
 }
 
-/// A [`NetConfig`] checked against the shapes it is built for; [`crate::ActorCritic::init`] builds it.
+/// A [`NetConfig`] checked against the shapes it is built for; [`crate::ActorCritic::init`]
+/// builds it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ResolvedNet {
     config: NetConfig,

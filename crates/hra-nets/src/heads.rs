@@ -52,7 +52,8 @@ impl ValueHeads {
     }
 }
 
-/// The one-layer heads of the IMPALA net and of hra-apdac's APDAC net (§1.3), drawn in the author's module order:
+/// The one-layer heads of the IMPALA net and of hra-apdac's APDAC net (§1.3), drawn in the
+/// author's module order:
 /// critic `Linear(hidden → H)` orthogonal gain 1, then actor `Linear(hidden → A)` gain 0.01.
 pub fn linear_heads(
     hidden: usize,

@@ -14,9 +14,10 @@
 //! Inputs are u8 HWC observations converted once to f32 times a scale, in the trunk's layout
 //! ([`ActorCritic::obs_tensor`], [`obs_to_tensor`]).
 //!
-//! On flex and ndarray the IMPALA (and hra-apdac's APDAC) convolutions and max-pools run channels-last through
-//! this crate's own kernels with hand-written backward passes ([`nhwc_kernels`], [`nhwc_ops`];
-//! docs/performance.md): the same function as Burn's `Conv2d`/`MaxPool2d`, about 4× faster.
+//! On flex and ndarray the IMPALA (and hra-apdac's APDAC) convolutions and max-pools run
+//! channels-last through this crate's own kernels with hand-written backward passes
+//! ([`nhwc_kernels`], [`nhwc_ops`]; docs/performance.md): the same function as Burn's
+//! `Conv2d`/`MaxPool2d`, about 4× faster.
 //!
 //! Where things live: the `net` config and its check against the shapes (`config.rs`:
 //! [`NetConfig`], [`Arch`], [`NetConfig::resolve`] → [`ResolvedNet`], [`NetError`]), the
@@ -25,8 +26,8 @@
 //! (`heads.rs`: [`PolicyHead`], [`ValueHeads`], [`linear_heads`]) and the whole network
 //! (`actor_critic.rs`: [`ActorCritic`], [`ActorCritic::init`]); the building blocks are public
 //! modules ([`layers`], [`impala`], [`squeeze_excite`], [`minigrid_cnn`], [`patch_conv`],
-//! [`nhwc_ops`]). Every item is re-exported here, so its path
-//! is `hra_nets::Item` whatever file holds it.
+//! [`nhwc_ops`]). Every item is re-exported here, so its path is `hra_nets::Item` whatever file
+//! holds it.
 //!
 //! All weights are drawn on the host from a seeded RNG ([`init`]), so a model is a pure function of
 //! `(config, shapes, seed)` and identical on every backend. Burn 0.22: no backend type parameter;

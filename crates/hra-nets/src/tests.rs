@@ -334,3 +334,15 @@ fn apdac_is_selected_by_its_serde_name() {
     let de: StrDeserializer<'_, Error> = "apdac".into_deserializer();
     assert_eq!(Arch::deserialize(de), Ok(Arch::Apdac));
 }
+
+/// The APDAC network is hra-apdac's: this crate's trunks refuse `arch = "apdac"`, naming the
+/// field.
+#[test]
+fn apdac_is_not_built_by_this_crates_trunks() {
+    let cfg = NetConfig {
+        arch: Arch::Apdac,
+        ..NetConfig::default()
+    };
+    let err = ActorCritic::new(&cfg, [64, 64, 3], 15, 1, 0, &flex()).expect_err("hra-apdac's");
+    assert_eq!(err.field, NetField::Arch, "{err}");
+}
