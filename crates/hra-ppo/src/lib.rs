@@ -13,6 +13,11 @@
 //! * `error`: [`PpoError`], the errors of trainer construction and training.
 //! * [`config`]: the `ppo` and `advantage` config sections and the typed [`ConfigError`];
 //!   [`TrainerConfig::resolve`] checks a config once into a [`ResolvedTrainer`].
+//!
+//! The trainer, the step, evaluation and the throughput probes are generic over the network's
+//! trunk ([`hra_nets::TrunkModule`], statically dispatched): [`Trainer`] is [`TrainerOn`] on
+//! hra-nets' [`hra_nets::Trunk`] (IMPALA, the MiniGrid CNN), and hra-apdac instantiates the same
+//! code on the APDAC network.
 
 #![deny(missing_docs)]
 

@@ -15,7 +15,8 @@
 //!   [`TrainerOn::resume`] and [`load_policy`].
 //!
 //! The minibatch step itself is [`crate::step`]; acting and sampling are the crate's `policy`
-//! module, shared with evaluation.
+//! module, shared with evaluation. [`TrainerOn`] is generic over the network's trunk;
+//! [`Trainer`] is the one on hra-nets' [`Trunk`].
 
 mod checkpoint;
 mod metrics;
