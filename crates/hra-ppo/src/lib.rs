@@ -13,6 +13,11 @@
 //! * `error`: [`PpoError`], the errors of trainer construction and training.
 //! * [`config`]: the `ppo` and `advantage` config sections and the typed [`ConfigError`];
 //!   [`TrainerConfig::resolve`] checks a config once into a [`ResolvedTrainer`].
+//!
+//! The trainer, the step, evaluation and the throughput probes are generic over the network's
+//! trunk ([`hra_nets::TrunkModule`], statically dispatched): [`Trainer`] is [`TrainerOn`] on
+//! hra-nets' [`hra_nets::Trunk`] (IMPALA, the MiniGrid CNN), and hra-apdac instantiates the same
+//! code on the APDAC network.
 
 #![deny(missing_docs)]
 
@@ -38,5 +43,5 @@ pub use hra_core::{AdvantageMode, GammaReading, Hyperbolic, RiemannRule};
 pub use step::{Minibatch, MinibatchStats, NonFinite, PpoStep, StepPhases};
 pub use trainer::{
     Checkpoint, PhaseTimes, ResolvedTrainer, Rollout, ScalerState, Trainer, TrainerConfig,
-    TrainerState, UpdateMetrics, load_policy,
+    TrainerOn, TrainerState, UpdateMetrics, load_policy,
 };
