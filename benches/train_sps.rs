@@ -48,7 +48,7 @@ fn main() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
     let backends = std::env::var("HRA_BENCH_BACKENDS").unwrap_or_else(|_| "flex".into());
-    // Each run executes on a worker of its own pool, as in `hra train` (src/commands/train.rs).
+    // Each run executes on a worker of its own pool, as `hra train` does (`backend::compute_pool`).
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -64,7 +64,7 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(1);
-    // The run executes on a worker of its own pool, as in `hra train` (src/commands/train.rs).
+    // The run executes on a worker of its own pool, as `hra train` does (`backend::compute_pool`).
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -536,22 +536,35 @@ fn rel_err<const D: usize>(a: &Tensor<D>, b: &Tensor<D>) -> f32 {
 
 /// The APDAC trunk (shared stages, two attention branches) on the NHWC path equals its Burn
 /// path, forward and backward.
+/// A tensor of uniform values in [-1, 1) drawn from `rng` on the host, so a test's inputs are the
+/// same every run.
+fn seeded_uniform<const D: usize>(
+    shape: [usize; D],
+    rng: &mut StdRng,
+    device: &Device,
+) -> Tensor<D> {
+    use rand::Rng;
+    let values: Vec<f32> = (0..shape.iter().product::<usize>())
+        .map(|_| rng.random_range(-1.0f32..1.0))
+        .collect();
+    Tensor::from_data(TensorData::new(values, shape), device)
+}
+
 #[test]
 fn apdac_trunk_nhwc_equals_burn_path() {
     for device in devices() {
         let device = device.autodiff();
         let mut rng = StdRng::seed_from_u64(11);
         let trunk = ApdacTrunk::new(3, [20, 20], [16, 32, 32], 64, true, &mut rng, &device);
-        let x = Tensor::<4>::random([4, 3, 20, 20], Distribution::Normal(0.0, 1.0), &device)
-            .require_grad();
+        let x = seeded_uniform([4, 3, 20, 20], &mut rng, &device).require_grad();
         // Burn path: the NCHW modules called directly.
         let shared = trunk.shared(x.clone());
         let (ref_p, ref_v) = (
             trunk.policy.forward(shared.clone()),
             trunk.value.forward(shared),
         );
-        let probe_p = Tensor::<2>::random(ref_p.dims(), Distribution::Normal(0.0, 1.0), &device);
-        let probe_v = Tensor::<2>::random(ref_v.dims(), Distribution::Normal(0.0, 1.0), &device);
+        let probe_p = seeded_uniform(ref_p.dims(), &mut rng, &device);
+        let probe_v = seeded_uniform(ref_v.dims(), &mut rng, &device);
         let loss =
             (ref_p.clone() * probe_p.clone()).sum() + (ref_v.clone() * probe_v.clone()).sum();
         let grads = loss.backward();
