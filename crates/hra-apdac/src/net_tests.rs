@@ -8,7 +8,7 @@ use crate::net::{ApdacBranch, AttnResBlock};
 use burn::module::{ModuleVisitor, Param};
 use burn::nn::Linear;
 use burn::prelude::*;
-use burn::tensor::{Distribution, Gradients};
+use burn::tensor::Gradients;
 use hra_nets::squeeze_excite::SqueezeExcite;
 use hra_nets::{Arch, InputLayout, NetConfig, NetField, TrunkModule, obs_to_tensor};
 use rand::SeedableRng;
