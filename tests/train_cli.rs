@@ -422,6 +422,50 @@ fn bad_configs_fail_before_training_naming_the_field() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Sizes whose product overflows, or whose rollout would not fit the stated memory limit, are
+/// refused in one line with exit code 2, by `--check` and by a training alike, before anything
+/// is allocated or trained.
+#[test]
+fn oversized_rollouts_are_refused_naming_the_memory() {
+    let config = root().join("configs/tiny/multiroom-ppo.json");
+    let out = scratch("oversized");
+    let cases = [
+        (
+            vec!["ppo.num_envs=9223372036854775808"],
+            "ppo.num_envs: 9223372036854775808 envs × ",
+            "overflow the address space; lower ppo.num_envs or ppo.num_steps",
+        ),
+        (
+            vec!["ppo.num_envs=1000000000", "ppo.minibatches=1"],
+            "ppo.num_envs: 1000000000 envs × ",
+            "GiB, over the 64 GiB limit; lower ppo.num_envs or ppo.num_steps",
+        ),
+        (
+            vec!["ppo.num_steps=4611686018427387904", "ppo.minibatches=1"],
+            "steps (ppo.num_steps)",
+            "lower ppo.num_envs or ppo.num_steps",
+        ),
+    ];
+    for check in [true, false] {
+        for (sets, start, end) in &cases {
+            let mut cmd = train_command(&config, &out, sets);
+            if check {
+                cmd.arg("--check");
+            }
+            let o = cmd.output().expect("run hra");
+            expect_input_error(&o, start);
+            expect_input_error(&o, end);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+            assert!(
+                !out.join("metrics.csv").exists(),
+                "nothing trained for {sets:?}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn every_shipped_config_resolves() {
     let mut n = 0;

@@ -97,9 +97,15 @@ pub struct RewardScaling {
 }
 
 impl PpoConfig {
-    /// Transitions per update, N × T.
+    /// Transitions per update, N × T. It cannot overflow once [`crate::TrainerConfig::resolve`]
+    /// accepted the config (which computes it with [`PpoConfig::checked_batch_size`]).
     pub fn batch_size(&self) -> usize {
         self.num_envs * self.num_steps
+    }
+
+    /// N × T, or `None` when it overflows `usize`.
+    pub fn checked_batch_size(&self) -> Option<usize> {
+        self.num_envs.checked_mul(self.num_steps)
     }
 
     /// Minibatch size (batch / minibatches).
@@ -121,7 +127,15 @@ impl PpoConfig {
                 return bad(field, "must be at least 1".into());
             }
         }
-        let batch = self.batch_size();
+        let Some(batch) = self.checked_batch_size() else {
+            return bad(
+                PpoField::NumEnvs,
+                format!(
+                    "{} envs × {} steps (ppo.num_steps) overflow the address space; lower ppo.num_envs or ppo.num_steps",
+                    self.num_envs, self.num_steps
+                ),
+            );
+        };
         if !batch.is_multiple_of(self.minibatches) {
             let divisors: Vec<String> = (1..=batch.min(64))
                 .filter(|d| batch.is_multiple_of(*d))

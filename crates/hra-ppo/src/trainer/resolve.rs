@@ -6,7 +6,8 @@ use hra_core::{ResolvedHeads, RewardScaler};
 use hra_envs::EnvSpec;
 use hra_nets::{NetConfig, ResolvedNet};
 
-use crate::config::{ConfigError, TrainerField};
+use super::rollout::{MAX_ROLLOUT_BYTES, Rollout};
+use crate::config::{ConfigError, PpoField, TrainerField};
 use crate::{AdvantageConfig, PpoConfig};
 
 /// Everything the trainer needs besides the environments and the device.
@@ -56,6 +57,7 @@ impl TrainerConfig {
     /// A [`ConfigError`] naming the field ([`TrainerField`]) and the fix.
     pub fn resolve(self, env: &EnvSpec) -> Result<ResolvedTrainer, ConfigError> {
         self.ppo.check()?;
+        check_rollout_memory(&self.ppo, self.advantage.gammas.len(), env.obs_len())?;
         let batch = self.ppo.batch_size() as u64;
         if self.total_steps < batch {
             return Err(ConfigError::new(
@@ -86,6 +88,26 @@ impl TrainerConfig {
             scaler,
         })
     }
+}
+
+/// Refuses a rollout whose host buffers ([`Rollout::host_bytes`], `heads` heads of
+/// `obs_len`-byte observations) would exceed [`MAX_ROLLOUT_BYTES`], naming the memory and the
+/// fields to lower.
+fn check_rollout_memory(ppo: &PpoConfig, heads: usize, obs_len: usize) -> Result<(), ConfigError> {
+    let (n, t) = (ppo.num_envs, ppo.num_steps);
+    let bytes = Rollout::host_bytes(t, n, heads.max(1), obs_len);
+    if bytes <= MAX_ROLLOUT_BYTES {
+        return Ok(());
+    }
+    let gib = |b: u128| b as f64 / f64::from(1u32 << 30);
+    Err(ConfigError::new(
+        TrainerField::Ppo(PpoField::NumEnvs),
+        format!(
+            "{n} envs × {t} steps (ppo.num_steps) of {obs_len}-byte observations: the rollout would need {:.1} GiB, over the {:.0} GiB limit; lower ppo.num_envs or ppo.num_steps",
+            gib(bytes),
+            gib(MAX_ROLLOUT_BYTES),
+        ),
+    ))
 }
 
 /// A [`TrainerConfig`] that passed [`TrainerConfig::resolve`], with what resolution computed.

@@ -33,7 +33,26 @@ pub struct Rollout {
     pub policy_advantages: Vec<f32>,
 }
 
+/// The most host memory a rollout may take, 64 GiB: far above any run this framework trains
+/// (the largest shipped config needs well under 1 GiB), and low enough that a mistyped size is
+/// refused by [`crate::TrainerConfig::resolve`] before anything is allocated.
+pub const MAX_ROLLOUT_BYTES: u128 = 64 << 30;
+
 impl Rollout {
+    /// Bytes [`Rollout::new`] allocates for `t` steps of `n` envs, `h` heads and `obs_len`-byte
+    /// observations. In `u128`, so that sizes from any `usize` config are exact (it saturates
+    /// only past 2^128 bytes), for the check and for the message that refuses them.
+    pub fn host_bytes(t: usize, n: usize, h: usize, obs_len: usize) -> u128 {
+        let [t, n, h, obs_len] = [t, n, h, obs_len].map(|x| x as u128);
+        // Per transition: the observation, an i64 action, f32 log-prob, reward, combined and
+        // policy advantages, two bools; per transition and head: four f32 buffers (values,
+        // final values, head advantages, returns); plus the bootstrap row of values.
+        let per_transition = obs_len + 8 + 4 * 4 + 2 + h * 4 * 4;
+        (t * n)
+            .saturating_mul(per_transition)
+            .saturating_add(n.saturating_mul(h).saturating_mul(4))
+    }
+
     /// Zeroed storage for `t` steps of `n` envs, `h` heads and `obs_len`-byte observations.
     pub(super) fn new(t: usize, n: usize, h: usize, obs_len: usize) -> Self {
         Self {
@@ -65,5 +84,33 @@ impl Rollout {
             mb.old_values[k * h..(k + 1) * h].copy_from_slice(&self.values[i * h..(i + 1) * h]);
             mb.returns[k * h..(k + 1) * h].copy_from_slice(&self.returns[i * h..(i + 1) * h]);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Rollout;
+
+    /// `host_bytes` is what `new` allocates, so the memory check refuses what would not fit.
+    #[test]
+    fn host_bytes_is_what_new_allocates() {
+        let (t, n, h, obs_len) = (5, 3, 2, 147);
+        let r = Rollout::new(t, n, h, obs_len);
+        let f32s = r.logp.len()
+            + r.values.len()
+            + r.rewards.len()
+            + r.final_values.len()
+            + r.head_advantages.len()
+            + r.returns.len()
+            + r.combined.len()
+            + r.policy_advantages.len();
+        let bytes =
+            r.obs.len() + 8 * r.actions.len() + 4 * f32s + r.terminated.len() + r.truncated.len();
+        assert_eq!(Rollout::host_bytes(t, n, h, obs_len), bytes as u128);
+        assert_eq!(
+            Rollout::host_bytes(usize::MAX, usize::MAX, 1, 1),
+            u128::MAX,
+            "saturates"
+        );
     }
 }
