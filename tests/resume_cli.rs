@@ -263,3 +263,51 @@ fn a_new_total_steps_extends_a_finished_run_unless_the_learning_rate_anneals() {
         let _ = std::fs::remove_dir_all(d);
     }
 }
+
+/// The numbers of a `done: G steps (K since resuming at step S) in W s (R SPS), …` line.
+fn resumed_closing_numbers(stdout: &str) -> (u64, u64, u64, f64, f64) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("done: "))
+        .unwrap_or_else(|| panic!("a done: line in {stdout}"));
+    let words: Vec<&str> = line
+        .split(|c: char| c.is_whitespace() || c == '(' || c == ')' || c == ',')
+        .filter(|w| !w.is_empty())
+        .collect();
+    let at = |i: usize| -> f64 { words[i].parse().unwrap_or_else(|e| panic!("{line}: {e}")) };
+    // done: G steps K since resuming at step S in W s R SPS
+    assert_eq!(
+        (words[2], words[4], words[9], words[11], words[13]),
+        ("steps", "since", "in", "s", "SPS"),
+        "{line}"
+    );
+    (at(1) as u64, at(3) as u64, at(8) as u64, at(10), at(12))
+}
+
+#[test]
+fn a_resumed_run_reports_the_rate_of_the_steps_it_trained() {
+    let dir = scratch("rate");
+    let o = hra()
+        .args(["train", CONFIG, "--set", "total_steps=1280", "--out"])
+        .arg(&dir)
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let o = resume(&dir).args(["--set", STEPS]).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let (global, trained, start, wall, sps) =
+        resumed_closing_numbers(&String::from_utf8_lossy(&o.stdout));
+    assert_eq!((global, start, trained), (2560, 1280, 1280), "{}", text(&o));
+    // The wall time is printed to 0.1 s and the rate to 1 SPS: the rate lies between the
+    // steps trained over the longest and the shortest wall time the line can stand for.
+    let (slowest, fastest) = (
+        trained as f64 / (wall + 0.05),
+        trained as f64 / (wall - 0.05).max(1e-9),
+    );
+    assert!(
+        sps >= slowest.floor() && sps <= fastest.ceil(),
+        "{sps} SPS is not {trained} steps / {wall} s: {}",
+        text(&o)
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

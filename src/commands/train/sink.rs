@@ -30,7 +30,10 @@ pub(super) struct Outputs {
     /// The progress bar on a terminal; `None`: a line per update.
     bar: Option<ProgressBar>,
     total: usize,
+    /// When this process opened the outputs, and the global step it starts training from (the
+    /// checkpoint's when resumed, else 0): the closing line's rate counts only this process.
     started: Instant,
+    start_step: u64,
     times: PhaseTimes,
     last: Option<UpdateMetrics>,
 }
@@ -102,6 +105,7 @@ impl Outputs {
             bar,
             total,
             started: Instant::now(),
+            start_step: from.map_or(0, |c| c.state.global_step),
             times: PhaseTimes::default(),
             last: None,
         })
@@ -174,14 +178,43 @@ impl Outputs {
             eprintln!("warning: curves.png was not drawn: {e:#}");
         }
         println!(
-            "done: {} steps in {wall:.1} s ({:.0} SPS), final return {}; run dir {}",
-            last.global_step,
-            last.global_step as f64 / wall.max(1e-9),
-            shown_return(last.episode_return),
-            self.run_dir.display()
+            "{}",
+            closing_line(
+                last.global_step,
+                self.start_step,
+                wall,
+                last.episode_return,
+                &self.run_dir
+            )
         );
         Ok(())
     }
+}
+
+/// The closing `done:` line of a process that trained from global step `start_step` to
+/// `global_step` in `wall` seconds, ending at the shown `episode_return`. The rate counts only
+/// the steps this process trained: a resumed run also names where it resumed, since its steps
+/// before that took another process's time.
+fn closing_line(
+    global_step: u64,
+    start_step: u64,
+    wall: f64,
+    episode_return: Option<f64>,
+    run_dir: &Path,
+) -> String {
+    let trained = global_step.saturating_sub(start_step);
+    let resumed = if start_step > 0 {
+        format!(" ({trained} since resuming at step {start_step})")
+    } else {
+        String::new()
+    };
+    format!(
+        "done: {} steps{resumed} in {wall:.1} s ({:.0} SPS), final return {}; run dir {}",
+        global_step,
+        trained as f64 / wall.max(1e-9),
+        shown_return(episode_return),
+        run_dir.display()
+    )
 }
 
 /// `summary.json` of a run whose last update (in this process) was `last`, `wall` seconds and
@@ -246,4 +279,22 @@ fn log_scalars(tb: &mut EventWriter, step: u64, prefix: &str, row: &FlatRecord) 
 /// The mean return for people to read: three decimals, or `-` before the first episode.
 fn shown_return(r: Option<f64>) -> String {
     r.map_or_else(|| "-".into(), |r| format!("{r:.3}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_closing_rate_counts_only_the_steps_this_process_trained() {
+        let dir = Path::new("runs/x");
+        assert_eq!(
+            closing_line(2000, 0, 2.0, None, dir),
+            "done: 2000 steps in 2.0 s (1000 SPS), final return -; run dir runs/x"
+        );
+        assert_eq!(
+            closing_line(2000, 1800, 2.0, Some(0.5), dir),
+            "done: 2000 steps (200 since resuming at step 1800) in 2.0 s (100 SPS), final return 0.500; run dir runs/x"
+        );
+    }
 }
