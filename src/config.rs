@@ -13,7 +13,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use hra_envs::{Art, EnvSpec, LevelSampler, ObsMode, VecEnvConfig};
 use hra_nets::{NetConfig, NetField};
 use hra_ppo::{
@@ -168,10 +168,19 @@ pub struct LogConfig {
 
 /// Reads `path` and applies the `--set` overrides, without deserialising. A run directory's
 /// `config.json` (a [`RunRecord`]) is accepted too: its `run` section is the config, so
-/// `hra train RUN_DIR/config.json` trains that run again.
+/// `hra train RUN_DIR/config.json` trains that run again. This is the one reader of config
+/// files (`hra train`, `hra bench train-step --config`, a sweep's `base`).
+///
+/// # Errors
+/// An [`InputError`] naming the path: a file that cannot be read (missing, a directory, no
+/// permission), text that is not JSON, or a bad `--set`.
 pub fn load_value(path: &Path, sets: &[String]) -> Result<Value> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading config {}", path.display()))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        InputError::new(format!(
+            "{}: cannot read the run config ({e}); give the path of a config file, such as configs/minigrid-multiroom.json",
+            path.display()
+        ))
+    })?;
     let mut value: Value = serde_json::from_str(&text)
         .map_err(|e| InputError::new(format!("{}: not valid JSON: {e}", path.display())))?;
     if let Some(run) = value

@@ -216,5 +216,11 @@ fn train_step_takes_the_coefficients_of_a_config() {
     ] {
         assert_input_error(&step(&path), &path, needle);
     }
+    let missing = dir.join("missing.json").display().to_string();
+    assert_input_error(
+        &step(&missing),
+        &missing,
+        &format!("--config {missing}: cannot read the run config ("),
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -177,6 +177,12 @@ fn bad_sweeps_exit_2_with_one_line() {
     .unwrap();
     let unknown = dir.join("unknown.json");
     std::fs::write(&unknown, r#"{"base": "b.json", "grid": {}, "gird": 1}"#).unwrap();
+    let no_base = dir.join("no-base.json");
+    std::fs::write(
+        &no_base,
+        r#"{"base": "no-such-base.json", "out": "x", "grid": {"seed": [1]}}"#,
+    )
+    .unwrap();
     for (args, needle) in [
         (
             vec!["sweep", bad_value.to_str().unwrap(), "--dry-run"],
@@ -184,6 +190,10 @@ fn bad_sweeps_exit_2_with_one_line() {
         ),
         (vec!["sweep", empty.to_str().unwrap()], "grid.seed"),
         (vec!["sweep", unknown.to_str().unwrap()], "gird"),
+        (
+            vec!["sweep", no_base.to_str().unwrap(), "--dry-run"],
+            "no-such-base.json: cannot read the run config (",
+        ),
         (
             vec!["sweep", bad_value.to_str().unwrap(), "--index", "9"],
             "hra-sum",

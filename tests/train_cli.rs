@@ -419,6 +419,24 @@ fn bad_configs_fail_before_training_naming_the_field() {
     std::fs::write(&bad, serde_json::to_string(&v).expect("json")).expect("write");
     let o = train(&bad, &dir.join("run"), &[]);
     expect_input_error(&o, "ppo.learning_rat");
+    // A config path that is no readable file (missing, or a directory): one line naming it and
+    // the fix, exit code 2, with and without --check.
+    for path in [dir.join("missing.json"), dir.clone()] {
+        for check in [false, true] {
+            let mut cmd = train_command(&path, &dir.join("run"), &[]);
+            if check {
+                cmd.arg("--check");
+            }
+            let o = cmd.output().expect("run hra");
+            expect_input_error(
+                &o,
+                &format!("{}: cannot read the run config (", path.display()),
+            );
+            expect_input_error(&o, "give the path of a config file");
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        }
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

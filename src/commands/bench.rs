@@ -268,13 +268,9 @@ fn measure<T: TrunkModule>(
 /// `hra train FILE` reports for it.
 fn ppo_of_config(path: &Path) -> Result<PpoConfig> {
     let shown = path.display().to_string();
-    let value = config::load_value(path, &[]).map_err(|e| {
-        if e.downcast_ref::<InputError>().is_some() {
-            e
-        } else {
-            InputError::new(format!("--config {shown}: {}", e.root_cause()))
-        }
-    })?;
+    // Its errors start with the file's path: prefixed with the flag that gave it.
+    let value =
+        config::load_value(path, &[]).map_err(|e| InputError::new(format!("--config {e:#}")))?;
     let resolved = config::from_value(value, &format!("--config {shown}"))?
         .resolve()
         .map_err(|e| match e.downcast::<InputError>() {
