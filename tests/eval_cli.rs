@@ -227,6 +227,10 @@ fn bad_input_is_one_line_exit_2_and_deletes_nothing() {
     expect_input_error(&[run_s, "--levels", "heldout"], "train, test, or a range");
     expect_input_error(&[run_s, "--backend", "cuda"], "--backend cuda");
     expect_input_error(&[run_s, "--episodes", "0"], "--episodes 0");
+    expect_input_error(
+        &[run_s, "--episodes", "18446744073709551615"],
+        "--episodes 18446744073709551615: at most 1000000",
+    );
     expect_input_error(&[run_s, "--histogram", "x.bmp"], "--histogram");
 
     let after: Vec<PathBuf> = std::fs::read_dir(run.join("checkpoints"))

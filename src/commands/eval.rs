@@ -27,6 +27,11 @@ use crate::{InputError, evaluation};
 const BOOTSTRAP_REPS: usize = 10_000;
 /// Bins of the episode-length histogram, over `0 ..= max_episode_steps`.
 const LENGTH_BINS: usize = 20;
+/// The most episodes one `hra eval` plays. Every episode is kept (an `EpisodeStats`, 40 bytes,
+/// reserved up front per env quota) for the percentiles, the histogram and the bootstrap, which
+/// resamples all of them [`BOOTSTRAP_REPS`] times: a million episodes is 40 MB and about 10^10
+/// draws; more would exhaust memory or run for hours (2^64 − 1 aborted on the allocation).
+const MAX_EPISODES: usize = 1_000_000;
 
 /// Arguments of `hra eval`.
 #[derive(clap::Args, Debug)]
@@ -258,6 +263,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         return Err(InputError::new(
             "--episodes 0: play at least one episode (e.g. --episodes 100)",
         ));
+    }
+    if episodes > MAX_EPISODES {
+        let source = if args.episodes.is_some() {
+            "--episodes"
+        } else {
+            "the run's eval.episodes"
+        };
+        return Err(InputError::new(format!(
+            "{source} {episodes}: at most {MAX_EPISODES} (every episode is kept for the statistics \
+             and resampled {BOOTSTRAP_REPS} times by the bootstrap); play fewer, e.g. --episodes 10000"
+        )));
     }
     if let Some(path) = &args.histogram
         && crate::plot::ImageFormat::from_path(path).is_err()
