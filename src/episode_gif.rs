@@ -23,6 +23,13 @@ const MIN_SIDE: usize = 256;
 /// NeuQuant's speed for frames with more than 256 colours (1 = best, 30 = fastest).
 const QUANTISE_SPEED: i32 = 10;
 
+/// `path` names a GIF file (extension `.gif`, any case): the recorder writes GIF bytes whatever
+/// the name, so a `.png` name would hold a GIF that image viewers misread.
+pub fn is_gif_path(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gif"))
+}
+
 /// A GIF being recorded; nothing appears at the target path until [`GifRecorder::finish`].
 pub struct GifRecorder {
     target: PathBuf,

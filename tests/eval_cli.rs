@@ -232,6 +232,12 @@ fn bad_input_is_one_line_exit_2_and_deletes_nothing() {
         "--episodes 18446744073709551615: at most 1000000",
     );
     expect_input_error(&[run_s, "--histogram", "x.bmp"], "--histogram");
+    let png_named_gif = dir.join("x.png");
+    expect_input_error(
+        &[run_s, "--gif", png_named_gif.to_str().expect("utf-8")],
+        "name the file .gif",
+    );
+    assert!(!png_named_gif.exists(), "no file under the PNG name");
 
     let after: Vec<PathBuf> = std::fs::read_dir(run.join("checkpoints"))
         .expect("checkpoints")

@@ -235,6 +235,14 @@ impl EvalReport {
 
 /// Runs `hra eval`.
 pub fn run(args: Args) -> Result<ExitCode> {
+    if let Some(path) = &args.gif
+        && !crate::episode_gif::is_gif_path(path)
+    {
+        return Err(InputError::new(format!(
+            "--gif {}: the recording is a GIF; name the file .gif (e.g. --gif episodes.gif)",
+            path.display()
+        )));
+    }
     let record = run_dir::read_record(&args.run_dir, "hra eval")?;
     let mut cfg = record.run;
     if let Some(name) = &args.backend {
