@@ -212,6 +212,18 @@ fn bad_input_exits_2_with_one_line() {
             "not a finite score",
         ),
         (
+            "duplicate-algorithm",
+            Some(r#"{"tasks": ["a"], "scores": {"x": [[1]], "y": [[2]], "x": [[3]]}}"#),
+            &[],
+            "scores has the algorithm \"x\" twice",
+        ),
+        (
+            "duplicate-field",
+            Some(r#"{"tasks": ["a"], "scores": {"x": [[1]]}, "tasks": ["b"]}"#),
+            &[],
+            "the field \"tasks\" appears twice",
+        ),
+        (
             "string",
             Some(r#"{"tasks": ["a"], "scores": {"x": [["0.5"]]}}"#),
             &[],

@@ -575,3 +575,17 @@ fn every_procgen_game_in_one_report_under_both_normalisations() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_run_directory_given_twice_is_refused_naming_both_arguments() {
+    let dir = scratch_dir("report-runs", "repeated");
+    let a = fake_run(&dir, "ppo", "A", 1, 0.5);
+    let b = fake_run(&dir, "ppo", "A", 2, 0.7);
+    // The same directory spelt another way: one run, not two seeds.
+    let again = a.join(".");
+    let o = report(&[a.as_os_str(), b.as_os_str(), again.as_os_str()]);
+    assert_error(&o, "are the same run directory");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&*a.to_string_lossy()), "{err}");
+    assert!(err.contains(&*again.to_string_lossy()), "{err}");
+}

@@ -249,6 +249,13 @@ fn parse_input(text: &str, name: &str) -> Result<Input> {
             InputError::new(format!("{name}: not valid input ({e}); {SHAPE}"))
         }
     })?;
+    // serde_json would keep the last of two equal keys; the ordered readers keep both, so a
+    // repeated field or algorithm is refused here instead of one copy silently winning.
+    if let Some(key) = first_repeated(top.0.iter().map(|(k, _)| k)) {
+        return Err(InputError::new(format!(
+            "{name}: the field {key:?} appears twice; give each field once"
+        )));
+    }
     let (mut tasks, mut scores, mut reps) = (None, None, None);
     for (key, value) in top.0 {
         match (key.as_str(), value) {
@@ -271,6 +278,11 @@ fn parse_input(text: &str, name: &str) -> Result<Input> {
             "{name}: scores is empty; give at least one algorithm's [[score per task] per run]"
         )));
     }
+    if let Some(algo) = first_repeated(scores.0.iter().map(|(k, _)| k)) {
+        return Err(InputError::new(format!(
+            "{name}: scores has the algorithm {algo:?} twice; give each algorithm one entry (all its runs in one [[score per task] per run])"
+        )));
+    }
     let algos = scores
         .0
         .into_iter()
@@ -289,6 +301,12 @@ fn parse_input(text: &str, name: &str) -> Result<Input> {
         })
         .transpose()?;
     Ok(Input { tasks, algos, reps })
+}
+
+/// The first key that occurs a second time, in the file's order.
+fn first_repeated<'a>(keys: impl Iterator<Item = &'a String>) -> Option<&'a String> {
+    let mut seen = std::collections::HashSet::new();
+    keys.into_iter().find(|k| !seen.insert(*k))
 }
 
 fn parse_tasks(tasks: Option<Value>, name: &str) -> Result<Vec<String>> {

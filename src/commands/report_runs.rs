@@ -99,6 +99,7 @@ struct RunsReport<'a> {
 
 /// Runs `hra report RUN_DIR...`.
 pub fn run(opts: Options) -> Result<ExitCode> {
+    refuse_repeated_runs(&opts.runs)?;
     let scores = opts
         .runs
         .iter()
@@ -183,6 +184,28 @@ pub fn run(opts: Options) -> Result<ExitCode> {
     };
     crate::print_stdout(&text)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses a run directory given twice (the same canonical path, however spelt): counted twice it
+/// would be two seeds of its label, narrowing every interval with a copy. Refusing rather than
+/// counting it once says so, where a silent de-duplication would leave the user's seed count
+/// different from the command line's. A path that does not resolve is left to [`read_run`].
+fn refuse_repeated_runs(runs: &[PathBuf]) -> Result<()> {
+    let mut seen: Vec<(PathBuf, &PathBuf)> = Vec::with_capacity(runs.len());
+    for run in runs {
+        let Ok(canonical) = fs::canonicalize(run) else {
+            continue;
+        };
+        if let Some((_, first)) = seen.iter().find(|(c, _)| *c == canonical) {
+            return Err(InputError::new(format!(
+                "RUN_DIR {} and {} are the same run directory; give each run once (twice it would count as two seeds)",
+                first.display(),
+                run.display()
+            )));
+        }
+        seen.push((canonical, run));
+    }
+    Ok(())
 }
 
 /// Reads one run directory's label, task, seed and final test score.
