@@ -224,6 +224,12 @@ fn bad_input_exits_2_with_one_line() {
             "the field \"tasks\" appears twice",
         ),
         (
+            "overflowing-aggregates",
+            Some(r#"{"tasks": ["a", "b"], "scores": {"x": [[1e308, 1e308], [1e308, 1e308]]}}"#),
+            &[],
+            "scores.x[0][0] = 1e308: beyond ±",
+        ),
+        (
             "string",
             Some(r#"{"tasks": ["a"], "scores": {"x": [["0.5"]]}}"#),
             &[],

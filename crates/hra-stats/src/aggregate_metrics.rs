@@ -49,6 +49,18 @@ pub enum ScoreMatrixError {
         /// The offending value.
         value: f64,
     },
+    /// A score is so large that the aggregates' sums would overflow f64 (see
+    /// [`ScoreMatrix::max_magnitude`]): the mean, median and IQM would come out infinite.
+    TooLarge {
+        /// The run (row).
+        run: usize,
+        /// The task (column).
+        task: usize,
+        /// The offending value.
+        value: f64,
+        /// The largest magnitude a score of this matrix may have.
+        limit: f64,
+    },
 }
 
 impl fmt::Display for ScoreMatrixError {
@@ -64,13 +76,23 @@ impl fmt::Display for ScoreMatrixError {
                 f,
                 "[{run}][{task}] = {value}: scores must be finite numbers"
             ),
+            Self::TooLarge {
+                run,
+                task,
+                value,
+                limit,
+            } => write!(
+                f,
+                "[{run}][{task}] = {value:e}: beyond ±{limit:e}, the aggregates' sums overflow f64 to infinity; rescale the scores (e.g. normalise them to [0, 1])"
+            ),
         }
     }
 }
 
 impl std::error::Error for ScoreMatrixError {}
 
-/// Scores `x[m][k]` of `M ≥ 1` runs on `K ≥ 1` tasks, all finite; stored run-major
+/// Scores `x[m][k]` of `M ≥ 1` runs on `K ≥ 1` tasks, all finite and at most
+/// [`ScoreMatrix::max_magnitude`] in size (so every aggregate is finite); stored run-major
 /// (`x[m][k]` at `m·K + k`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScoreMatrix {
@@ -81,7 +103,7 @@ pub struct ScoreMatrix {
 
 impl ScoreMatrix {
     /// A matrix from rows `[run][task]`: at least one run, at least one task, every row as long
-    /// as the first, every score finite.
+    /// as the first, every score finite and within [`ScoreMatrix::max_magnitude`].
     ///
     /// ```
     /// use hra_stats::aggregate_metrics::{ScoreMatrix, ScoreMatrixError};
@@ -140,7 +162,24 @@ impl ScoreMatrix {
                 value: data[i],
             });
         }
+        let limit = Self::max_magnitude(runs, tasks);
+        if let Some(i) = data.iter().position(|v| v.abs() > limit) {
+            return Err(ScoreMatrixError::TooLarge {
+                run: i / tasks,
+                task: i % tasks,
+                value: data[i],
+                limit,
+            });
+        }
         Ok(Self { runs, tasks, data })
+    }
+
+    /// The largest score magnitude of an `runs × tasks` matrix: `f64::MAX / (2·M·K)`. Every
+    /// aggregate sums at most `M·K` scores, or a bootstrap resample's `M·K` copies of them, and
+    /// differences of two scores (interpolated percentiles, `γ − x` of the optimality gap) are at
+    /// most twice one, so within this bound no sum or difference overflows to infinity.
+    pub fn max_magnitude(runs: usize, tasks: usize) -> f64 {
+        f64::MAX / (2.0 * runs as f64 * tasks as f64)
     }
 
     /// Number of runs `M`.

@@ -169,3 +169,28 @@ fn resampling_is_per_task() {
     });
     assert!(differ);
 }
+
+#[test]
+fn scores_at_the_magnitude_bound_keep_every_aggregate_finite() {
+    let limit = ScoreMatrix::max_magnitude(3, 2);
+    let m = matrix(&[&[limit, -limit], &[limit, limit], &[-limit, limit]]);
+    let a = aggregates_ci95(&m, 200, 3);
+    for e in [a.mean, a.median, a.iqm, a.optimality_gap] {
+        assert!(
+            e.point.is_finite() && e.ci95.iter().all(|v| v.is_finite()),
+            "{e:?}"
+        );
+    }
+    let over = ScoreMatrix::from_rows(&[[1e308, 1e308], [1e308, 1e308]]);
+    assert!(
+        matches!(
+            over,
+            Err(ScoreMatrixError::TooLarge {
+                run: 0,
+                task: 0,
+                ..
+            })
+        ),
+        "{over:?}"
+    );
+}
