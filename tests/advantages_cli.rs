@@ -119,6 +119,18 @@ fn malformed_inputs_name_the_field() {
         &GOOD.replace("[[1.0, 0.0]]", "[[NaN, 0.0]]"),
         "rewards[0][0]",
     );
+    // beyond f32's range (the buffers are f32): refused, not computed to `null`
+    assert_rejected(
+        &GOOD.replace("[[1.0, 0.0]]", "[[1e308, 0.0]]"),
+        "rewards[0][0]: 1e308 is beyond f32's range",
+    );
+    // each number fits f32, the advantage r + γ·V' − V does not
+    assert_rejected(
+        &GOOD
+            .replace("[[1.0, 0.0]]", "[[3e38, 0.0]]")
+            .replace("[[0.5, 2.0]", "[[-3e38, 2.0]"),
+        "rewards: with these rewards and values advantages[0][0] overflows f32",
+    );
     // a batch names the case
     assert_rejected(
         &format!(r#"{{"cases": [{GOOD}, {}]}}"#, GOOD.replace("0.95", "2")),

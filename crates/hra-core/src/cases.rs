@@ -13,7 +13,9 @@
 //! Every bad input is a [`CaseError`] whose message is one line naming the field
 //! (`cases[2].values[3][0]: has 1 entries, expected 2 (shape [T+1][N][H])`) and the fix. Python's
 //! `json` writes `NaN`/`Infinity`, which JSON forbids; they are read as strings so the error
-//! names the field that holds one.
+//! names the field that holds one. The buffers are f32 (ARCHITECTURE.md invariant 4): a number
+//! beyond f32's range, or returns and advantages that overflow it, are errors too, so the output
+//! never holds an infinity (which serde_json would print as `null`).
 //!
 //! ```
 //! let out = hra_core::cases::compute_json(
@@ -336,13 +338,17 @@ impl At {
         steps: usize,
         envs: usize,
         field: &str,
-        read: impl Fn(&T) -> U,
+        read: impl Fn(&T) -> Result<U, String>,
     ) -> Result<Vec<U>, CaseError> {
         self.check_len(x.len(), steps, field, "[T][N]")?;
         let mut out = Vec::with_capacity(steps * envs);
         for (t, row) in x.iter().enumerate() {
             self.check_len(row.len(), envs, &format!("{field}[{t}]"), "[T][N]")?;
-            out.extend(row.iter().map(&read));
+            for (n, v) in row.iter().enumerate() {
+                out.push(
+                    read(v).map_err(|problem| self.bad(&format!("{field}[{t}][{n}]"), problem))?,
+                );
+            }
         }
         Ok(out)
     }
@@ -366,7 +372,11 @@ impl At {
             self.check_len(row.len(), envs, &format!("{field}[{t}]"), shape)?;
             for (n, cell) in row.iter().enumerate() {
                 self.check_len(cell.len(), heads, &format!("{field}[{t}][{n}]"), shape)?;
-                out.extend(cell.iter().map(|v| v.0 as f32));
+                for (h, v) in cell.iter().enumerate() {
+                    out.push(buffer_f32(v.0).map_err(|problem| {
+                        self.bad(&format!("{field}[{t}][{n}][{h}]"), problem)
+                    })?);
+                }
             }
         }
         Ok(out)
@@ -411,9 +421,9 @@ fn compute_case(case: &Case, index: Option<usize>) -> Result<CaseOutput, CaseErr
     if envs == 0 {
         return Err(at.bad("rewards[0]", "needs at least one env ([T][N] with N ≥ 1)"));
     }
-    let rewards = at.flatten_2d(&case.rewards, steps, envs, "rewards", |v| v.0 as f32)?;
-    let terminated = at.flatten_2d(&case.terminated, steps, envs, "terminated", |f| f.0)?;
-    let truncated = at.flatten_2d(&case.truncated, steps, envs, "truncated", |f| f.0)?;
+    let rewards = at.flatten_2d(&case.rewards, steps, envs, "rewards", |v| buffer_f32(v.0))?;
+    let terminated = at.flatten_2d(&case.terminated, steps, envs, "terminated", |f| Ok(f.0))?;
+    let truncated = at.flatten_2d(&case.truncated, steps, envs, "truncated", |f| Ok(f.0))?;
     let values = at.flatten_3d(&case.values, steps + 1, envs, heads, "values")?;
     let final_values = match (&case.final_values, case.bootstrap_truncated) {
         (Some(f), true) => Some(at.flatten_3d(f, steps, envs, heads, "final_values")?),
@@ -446,6 +456,24 @@ fn compute_case(case: &Case, index: Option<usize>) -> Result<CaseOutput, CaseErr
     multi_head_gae(&inputs, &mut advantages, &mut returns);
     let mut combined = vec![0.0; steps * envs];
     combine(&advantages, &resolved.weights_f32(), &mut combined);
+    // Inputs within f32's range can still overflow it: a long sum of huge rewards, or a TD
+    // error r + γ·V' − V between values of opposite sign near the limit.
+    for (output, x, per_row) in [
+        ("returns", &returns, heads),
+        ("advantages", &advantages, heads),
+        ("combined", &combined, 1),
+    ] {
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            let (t, n) = (i / per_row / envs, i / per_row % envs);
+            return Err(at.bad(
+                "rewards",
+                format_args!(
+                    "with these rewards and values {output}[{t}][{n}] overflows f32 (beyond ±{:e}); rescale the rewards and values (e.g. divide them by their largest magnitude)",
+                    f32::MAX
+                ),
+            ));
+        }
+    }
 
     Ok(CaseOutput {
         name: case.name.clone(),
@@ -455,6 +483,20 @@ fn compute_case(case: &Case, index: Option<usize>) -> Result<CaseOutput, CaseErr
         weights: resolved.weights,
         head_gammas: resolved.head_gammas.as_slice().to_vec(),
     })
+}
+
+/// A buffer entry as the f32 the advantage math runs on (ARCHITECTURE.md invariant 4), or why
+/// not: a number beyond f32's range would become infinite.
+fn buffer_f32(v: f64) -> Result<f32, String> {
+    let x = v as f32;
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(format!(
+            "{v:e} is beyond f32's range (±{:e}), the precision of the buffers; rescale the rewards and values",
+            f32::MAX
+        ))
+    }
 }
 
 fn unflatten_3d(x: &[f32], envs: usize, heads: usize) -> Vec<Vec<Vec<f32>>> {
@@ -534,6 +576,27 @@ mod tests {
         assert!(
             err(&OK.replace("\"terminated\":[[0]]", "\"terminated\":[[2]]"))
                 .contains("terminated[0][0]")
+        );
+        assert!(
+            err(&OK.replace("[[1.0]]", "[[1e308]]")).contains("rewards[0][0]: 1e308 is beyond f32")
+        );
+        assert!(
+            err(&OK.replace("[[0.5,1.0]]", "[[0.5,1e300]]")).contains("values[0][0][1]: 1e300")
+        );
+    }
+
+    #[test]
+    fn outputs_that_overflow_f32_name_the_rewards() {
+        // Each reward fits f32; their discounted sum does not.
+        let long = OK
+            .replace("[[1.0]]", "[[3e38],[3e38]]")
+            .replace("\"terminated\":[[0]]", "\"terminated\":[[0],[0]]")
+            .replace("\"truncated\":[[0]]", "\"truncated\":[[0],[0]]")
+            .replace("[[[0.5,1.0]],[[0.2,0.4]]]", "[[[0,0]],[[0,0]],[[0,0]]]");
+        let e = err(&long);
+        assert!(
+            e.starts_with("rewards: with these rewards and values returns[0][0] overflows f32"),
+            "{e}"
         );
     }
 
