@@ -116,6 +116,29 @@ fn malformed_or_missing_traces_exit_2() {
     let out = hra(&["env", "replay", "/nonexistent/trace.json"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("cannot read trace"));
+
+    // A trace that would replay nothing (no episode, or an episode without steps) is refused,
+    // not passed with 0 mismatches.
+    let path = fixtures().join("MiniGrid-MultiRoom-N2-S4-v0.seed0.json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut no_episodes = doc.clone();
+    no_episodes["episodes"] = serde_json::json!([]);
+    let mut no_steps = doc;
+    no_steps["episodes"][1]["steps"] = serde_json::json!([]);
+    no_steps["episodes"][1]["actions"] = serde_json::json!([]);
+    for (name, trace, needle) in [
+        ("no-episodes.json", no_episodes, "field `episodes` is empty"),
+        ("no-steps.json", no_steps, "episode 1: `steps` is empty"),
+    ] {
+        let bad = temp_file(name, &trace.to_string());
+        let out = hra(&["env", "replay", bad.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{needle:?} not in {err}");
+        std::fs::remove_file(bad).ok();
+    }
 }
 
 #[test]
@@ -243,6 +266,9 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
     let mut unported = doc.clone();
     unported["game"] = serde_json::json!("pacman");
     let unported = temp_file("procgen-pacman.json", &unported.to_string());
+    let mut stepless = doc.clone();
+    stepless["steps"] = serde_json::json!([]);
+    let stepless = temp_file("procgen-no-steps.json", &stepless.to_string());
     for (args, needle) in [
         (
             vec!["--game", "heist", maze.to_str().unwrap()],
@@ -255,6 +281,10 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
         (
             vec!["--game", "maze", minigrid.to_str().unwrap()],
             "a MiniGrid trace, not procgen maze",
+        ),
+        (
+            vec![stepless.to_str().unwrap()],
+            "malformed procgen trace: `steps` is empty",
         ),
         (
             vec![unported.to_str().unwrap()],
@@ -270,6 +300,7 @@ fn procgen_replay_mismatch_exits_1_and_bad_traces_exit_2() {
         assert!(err.contains(needle), "{needle:?} not in {err}");
     }
     std::fs::remove_file(unported).ok();
+    std::fs::remove_file(stepless).ok();
 }
 
 #[test]

@@ -183,8 +183,20 @@ fn validate(trace: &Trace) -> Result<(), TraceError> {
             super::IDS.join(", ")
         ));
     };
+    // A trace that replays nothing would pass with 0 mismatches and check nothing.
+    if trace.episodes.is_empty() {
+        return err(
+            "field `episodes` is empty; a trace needs at least one recorded episode (record one as docs/minigrid.md §10 describes)"
+                .into(),
+        );
+    }
     for ep in &trace.episodes {
         let at = |what: &str| format!("episode {}: {what}", ep.index);
+        if ep.steps.is_empty() {
+            return err(at(
+                "`steps` is empty; every recorded episode has at least one step (record the episode to its end)",
+            ));
+        }
         let s = &ep.initial_state;
         if (s.width, s.height) != (layout.width(), layout.height())
             || s.grid.len() != s.width as usize

@@ -120,6 +120,13 @@ impl Trace {
 
     fn check(&self) -> Result<(), ProcgenError> {
         let bad = |m: String| Err(ProcgenError::MalformedTrace(m));
+        // A trace without steps would replay with 0 mismatches and check only the reset.
+        if self.steps.is_empty() {
+            return bad(
+                "`steps` is empty; a trace needs at least one recorded action (record one as crates/hra-envs/tests/data/procgen/README.md describes)"
+                    .into(),
+            );
+        }
         let r = &self.reset;
         if r.grid.len() as i64 != i64::from(r.grid_w) * i64::from(r.grid_h) {
             return bad(format!(
