@@ -212,6 +212,24 @@ fn bad_input_exits_2_with_one_line() {
             "not a finite score",
         ),
         (
+            "duplicate-algorithm",
+            Some(r#"{"tasks": ["a"], "scores": {"x": [[1]], "y": [[2]], "x": [[3]]}}"#),
+            &[],
+            "scores has the algorithm \"x\" twice",
+        ),
+        (
+            "duplicate-field",
+            Some(r#"{"tasks": ["a"], "scores": {"x": [[1]]}, "tasks": ["b"]}"#),
+            &[],
+            "the field \"tasks\" appears twice",
+        ),
+        (
+            "overflowing-aggregates",
+            Some(r#"{"tasks": ["a", "b"], "scores": {"x": [[1e308, 1e308], [1e308, 1e308]]}}"#),
+            &[],
+            "scores.x[0][0] = 1e308: beyond ±",
+        ),
+        (
             "string",
             Some(r#"{"tasks": ["a"], "scores": {"x": [["0.5"]]}}"#),
             &[],
