@@ -39,7 +39,7 @@ pub struct Rollout {
 pub const MAX_ROLLOUT_BYTES: u128 = 64 << 30;
 
 impl Rollout {
-    /// Bytes [`Rollout::new`] allocates for `t` steps of `n` envs, `h` heads and `obs_len`-byte
+    /// Bytes `Rollout::new` allocates for `t` steps of `n` envs, `h` heads and `obs_len`-byte
     /// observations. In `u128`, so that sizes from any `usize` config are exact (it saturates
     /// only past 2^128 bytes), for the check and for the message that refuses them.
     pub fn host_bytes(t: usize, n: usize, h: usize, obs_len: usize) -> u128 {
