@@ -219,12 +219,10 @@ fn a_non_finite_update_stops_the_run_with_exit_code_3_naming_update_and_term() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn a_new_total_steps_extends_a_finished_run_unless_the_learning_rate_anneals() {
-    let whole = scratch("whole-c");
-    let o = train(&whole).output().expect("run");
-    assert!(o.status.success(), "{}", text(&o));
-    let dir = scratch("extended");
+/// A run of 1280 steps, then `--resume --set total_steps=2560` on it: the run directory and the
+/// resume's output (which must succeed).
+fn half_run_extended(name: &str) -> (PathBuf, Output) {
+    let dir = scratch(name);
     let o = hra()
         .args(["train", CONFIG, "--set", "total_steps=1280", "--out"])
         .arg(&dir)
@@ -233,6 +231,15 @@ fn a_new_total_steps_extends_a_finished_run_unless_the_learning_rate_anneals() {
     assert!(o.status.success(), "{}", text(&o));
     let o = resume(&dir).args(["--set", STEPS]).output().expect("run");
     assert!(o.status.success(), "{}", text(&o));
+    (dir, o)
+}
+
+#[test]
+fn a_new_total_steps_extends_a_finished_run_unless_the_learning_rate_anneals() {
+    let whole = scratch("whole-c");
+    let o = train(&whole).output().expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let (dir, o) = half_run_extended("extended");
     assert!(
         String::from_utf8_lossy(&o.stdout).contains("total_steps 1280 -> 2560"),
         "{}",
@@ -286,15 +293,7 @@ fn resumed_closing_numbers(stdout: &str) -> (u64, u64, u64, f64, f64) {
 
 #[test]
 fn a_resumed_run_reports_the_rate_of_the_steps_it_trained() {
-    let dir = scratch("rate");
-    let o = hra()
-        .args(["train", CONFIG, "--set", "total_steps=1280", "--out"])
-        .arg(&dir)
-        .output()
-        .expect("run");
-    assert!(o.status.success(), "{}", text(&o));
-    let o = resume(&dir).args(["--set", STEPS]).output().expect("run");
-    assert!(o.status.success(), "{}", text(&o));
+    let (dir, o) = half_run_extended("rate");
     let (global, trained, start, wall, sps) =
         resumed_closing_numbers(&String::from_utf8_lossy(&o.stdout));
     assert_eq!((global, start, trained), (2560, 1280, 1280), "{}", text(&o));
