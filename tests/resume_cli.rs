@@ -310,3 +310,71 @@ fn a_resumed_run_reports_the_rate_of_the_steps_it_trained() {
     );
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// The process id an `hra train` wrote into its run's lock file, once it holds the lock.
+fn lock_holder(dir: &Path) -> Option<String> {
+    std::fs::read_to_string(dir.join("hra.lock"))
+        .ok()
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+}
+
+/// One writer per run directory (issue 28): while an `hra train` trains into a directory, a
+/// second `hra train --resume` of it and a new run `--out` into it refuse in one line naming the
+/// holder's PID, exit 2, and leave the first run alone; once the holder is gone (killed: the OS
+/// drops its lock), the run resumes.
+#[test]
+fn a_second_writer_of_a_run_directory_is_refused_naming_the_holder() {
+    let dir = scratch("locked");
+    // Long enough to be still training when the second writer comes (it is killed below).
+    let mut first = hra()
+        .args(["train", CONFIG, "--set", "total_steps=64000", "--out"])
+        .arg(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start the first writer");
+    let pid = first.id().to_string();
+    let started = std::time::Instant::now();
+    // It holds the lock and has checkpointed (so the run can resume once it is gone).
+    while lock_holder(&dir).as_deref() != Some(pid.as_str())
+        || !dir.join("checkpoints/update-000001.ckpt").exists()
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the first hra train never took the lock and checkpointed"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let second = resume(&dir).output().expect("run");
+    let new_run = hra()
+        .args(["train", CONFIG, "--out"])
+        .arg(&dir)
+        .output()
+        .expect("run");
+    let still_training = first.try_wait().expect("poll").is_none();
+    first.kill().expect("stop the first writer");
+    first.wait().expect("reap");
+    assert!(
+        still_training,
+        "the first writer ended before the test's second writer came"
+    );
+    for (what, o) in [("--resume", &second), ("--out", &new_run)] {
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", text(o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        let line = err.lines().find(|l| l.contains("hra.lock")).unwrap_or("");
+        assert!(
+            line.contains(&format!("{what} "))
+                && line.contains(&format!("process {pid} is training this run")),
+            "{what}: {}",
+            text(o)
+        );
+    }
+    // The holder is gone: its lock went with it, and the run resumes from its last checkpoint.
+    let o = resume(&dir)
+        .args(["--set", "total_steps=2560", "--force"])
+        .output()
+        .expect("run");
+    assert!(o.status.success(), "{}", text(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -12,6 +12,7 @@
 //! | `curves.png` | [`write_run_curves`] |
 //! | `tb/` | [`tensorboard_dir`] (the events themselves: `crate::tensorboard`) |
 //! | `train.log` | [`train_log`] (a sweep's runs) |
+//! | `hra.lock` | [`lock()`]: the one writer's lock, held by `hra train` while it runs |
 //!
 //! Commands reach these files only through this module, so how a run directory works is
 //! changed in one place.
@@ -20,6 +21,7 @@ pub mod checkpoint;
 mod csv_file;
 mod curves;
 mod eval_csv;
+mod lock;
 mod record;
 mod status;
 mod summary;
@@ -32,6 +34,7 @@ use anyhow::{Context, Result};
 pub use csv_file::{CsvFile, keep_rows};
 pub use curves::{group_runs, read_curves, write_run_curves};
 pub use eval_csv::{EvalRow, Split, last_test_score};
+pub use lock::lock;
 pub use record::{IdentityError, RunIdentity, read_record, write_record};
 pub use status::{Refusal, Status, status};
 pub use summary::{training_episodes, training_score, write_summary};

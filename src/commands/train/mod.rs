@@ -76,14 +76,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
             PathBuf::from("runs").join(format!("{}-s{}-{secs}", cfg.name, cfg.seed))
         }
     };
+    fs::create_dir_all(&run_dir)
+        .with_context(|| format!("creating run directory {}", run_dir.display()))?;
+    // One writer, and the check whether the directory already holds a run is made under its lock
+    // (another hra train may be starting into it at the same moment).
+    let _lock = run_dir::lock(&run_dir, "--out")?;
     if run_dir::metrics_csv(&run_dir).exists() {
         return Err(InputError::new(format!(
             "--out {}: this directory already holds a run (metrics.csv); choose another directory",
             run_dir.display()
         )));
     }
-    fs::create_dir_all(&run_dir)
-        .with_context(|| format!("creating run directory {}", run_dir.display()))?;
     // The resolved run is saved before step 0 (docs/ARCHITECTURE.md, "Config and CLI").
     run_dir::write_record(&run_dir, &record)?;
 
@@ -93,6 +96,10 @@ pub fn run(args: Args) -> Result<ExitCode> {
 /// `hra train --resume RUN_DIR`: the saved run (with `--set` changes only under `--force`) from
 /// its newest checkpoint that reads back.
 fn resume(run_dir: &Path, sets: &[String], force: bool) -> Result<ExitCode> {
+    // A run directory first (the record reads), then its one writer: every decision below is
+    // made under the lock, on the record as it is now.
+    run_dir::read_record(run_dir, "--resume")?;
+    let _lock = run_dir::lock(run_dir, "--resume")?;
     let record = run_dir::read_record(run_dir, "--resume")?;
     let saved = serde_json::to_value(&record.run).context("serialising the saved config")?;
     let mut value = saved;
