@@ -177,6 +177,12 @@ fn bad_sweeps_exit_2_with_one_line() {
     .unwrap();
     let unknown = dir.join("unknown.json");
     std::fs::write(&unknown, r#"{"base": "b.json", "grid": {}, "gird": 1}"#).unwrap();
+    let colliding = dir.join("colliding.json");
+    std::fs::write(
+        &colliding,
+        r#"{"base": "configs/tiny/multiroom-ppo.json", "out": "x", "grid": {"seed": [1, 1]}}"#,
+    )
+    .unwrap();
     let no_base = dir.join("no-base.json");
     std::fs::write(
         &no_base,
@@ -190,6 +196,10 @@ fn bad_sweeps_exit_2_with_one_line() {
         ),
         (vec!["sweep", empty.to_str().unwrap()], "grid.seed"),
         (vec!["sweep", unknown.to_str().unwrap()], "gird"),
+        (
+            vec!["sweep", colliding.to_str().unwrap(), "--dry-run"],
+            "grid: the points seed=1 and seed=1 both map to the run directory",
+        ),
         (
             vec!["sweep", no_base.to_str().unwrap(), "--dry-run"],
             "no-such-base.json: cannot read the run config (",

@@ -170,7 +170,7 @@ fn points(file: &SweepFile, out: &Path) -> Result<Vec<Point>> {
             })
             .collect();
     }
-    Ok(combos
+    let points: Vec<Point> = combos
         .into_iter()
         .enumerate()
         .map(|(index, combo)| {
@@ -191,7 +191,20 @@ fn points(file: &SweepFile, out: &Path) -> Result<Vec<Point>> {
                 sets,
             }
         })
-        .collect())
+        .collect();
+    // Two points in one directory would train into each other: refused before anything starts.
+    let grid_values = |p: &Point| p.sets[file.set.len()..].join(" ");
+    for (i, point) in points.iter().enumerate() {
+        if let Some(first) = points[..i].iter().find(|o| o.run_dir == point.run_dir) {
+            return Err(InputError::new(format!(
+                "grid: the points {} and {} both map to the run directory {}; list each value once (values that differ only in characters a directory name cannot hold, or in how a number is written, are one run directory)",
+                grid_values(first),
+                grid_values(point),
+                point.run_dir.display()
+            )));
+        }
+    }
+    Ok(points)
 }
 
 /// Runs `hra sweep`.
@@ -497,6 +510,36 @@ mod tests {
             dir_part("env.id", &serde_json::json!("a/b c")),
             "env.id=a_b_c"
         );
+    }
+
+    #[test]
+    fn points_that_map_to_one_directory_are_refused_naming_both() {
+        for (grid, first, second) in [
+            (r#"{"seed": [1, 1]}"#, "seed=1", "seed=1"),
+            (
+                r#"{"env.id": ["a/b", "a_b"]}"#,
+                r#"env.id="a/b""#,
+                r#"env.id="a_b""#,
+            ),
+            (
+                r#"{"ppo.learning_rate": [0.0003, 3e-4]}"#,
+                "ppo.learning_rate=0.0003",
+                "ppo.learning_rate=0.0003",
+            ),
+        ] {
+            let file: SweepFile =
+                serde_json::from_str(&format!(r#"{{"base": "b.json", "grid": {grid}}}"#))
+                    .expect("sweep");
+            let e = points(&file, Path::new("out")).expect_err("collision");
+            let msg = e.to_string();
+            assert!(
+                e.downcast_ref::<InputError>().is_some()
+                    && msg.starts_with(&format!(
+                        "grid: the points {first} and {second} both map to the run directory out/"
+                    )),
+                "{grid}: {msg}"
+            );
+        }
     }
 
     #[test]
