@@ -16,7 +16,6 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use hra_core::{AdvantageMode, GammaReading};
 use hra_stats::aggregate_metrics::ScoreMatrix;
 use serde::Serialize;
 use serde_json::Value;
@@ -214,24 +213,14 @@ fn read_run(dir: &Path, label_with: &[String], metric: &str, over: Over) -> Resu
     let identity = RunIdentity::read(dir).map_err(|e| identity_error(dir, e))?;
     let word = |e| identity_error(dir, e);
     let algo = identity.algo().map_err(word)?.to_string();
-    let mode = identity.mode().map_err(word)?.to_string();
     let task = identity.env_id().map_err(word)?.to_string();
     let seed = identity.seed().map_err(word)?;
     let score = match over {
         Over::Test => run_dir::last_test_score(dir, metric)?,
         Over::Training => run_dir::training_score(dir, metric)?,
     };
-    let mut label = format!("{algo}/{mode}");
-    if mode == AdvantageMode::HraHyp.name() {
-        // Which reading of the γ list (docs/algorithms.md §4.3) is part of what was run.
-        let gammas_are = identity.gammas_are().map_err(word)?;
-        let reading = GammaReading::from_name(gammas_are).ok_or_else(|| {
-            InputError::new(format!(
-                "{d}/config.json: run.advantage.hyp.gammas_are = {gammas_are:?}; expected \"abscissae\" or \"head-discounts\""
-            ))
-        })?;
-        label.push_str(&format!("-{}", reading.letter()));
-    }
+    // HRA-Hyp runs carry their γ reading (docs/algorithms.md §4.3): part of what was run.
+    let mut label = format!("{algo}/{}", identity.mode_label().map_err(word)?);
     for path in label_with {
         let value = identity.field(path).ok().filter(|v| !v.is_null()).ok_or_else(|| {
             InputError::new(format!(
@@ -281,6 +270,7 @@ fn identity_error(dir: &Path, e: IdentityError) -> anyhow::Error {
         IdentityError::NotWholeNumber { field, .. } => {
             format!("{d}/config.json: {field} is not a whole number")
         }
+        e @ IdentityError::UnknownReading { .. } => e.to_string(),
     })
 }
 

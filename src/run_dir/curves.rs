@@ -13,8 +13,6 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 
 use super::csv_file::Table;
-use hra_core::{AdvantageMode, GammaReading};
-
 use super::{RunIdentity, curves_png, eval_csv, metrics_csv};
 use crate::InputError;
 use crate::plot::{self, CurveGroup, RunCurves};
@@ -101,22 +99,19 @@ fn read_table(path: &Path) -> Result<Table> {
     })
 }
 
-/// `run.name`, `run.env.id`, `run.advantage.mode` (HRA-Hyp with its γ reading, `hra-hyp-A` or
-/// `hra-hyp-B`) and `run.seed` of a run record.
+/// `run.name`, `run.env.id`, the mode's label ([`RunIdentity::mode_label`]) and `run.seed` of a
+/// run record. A record whose HRA-Hyp reading is missing is labelled by its mode alone.
 fn read_identity(run_dir: &Path) -> Result<(String, String, String, u64), super::IdentityError> {
     let identity = RunIdentity::read(run_dir)?;
     let seed = identity.seed()?;
-    let mut mode = identity.mode()?.to_string();
-    // HRA-Hyp curves say which reading of the γ list ran, as hra report's labels do.
-    if let Some(letter) = identity
-        .gammas_are()
-        .ok()
-        .and_then(GammaReading::from_name)
-        .map(GammaReading::letter)
-        .filter(|_| mode == AdvantageMode::HraHyp.name())
-    {
-        mode = format!("hra-hyp-{letter}");
-    }
+    let mode = match identity.mode_label() {
+        Err(super::IdentityError::Missing { field, .. })
+            if field == "run.advantage.hyp.gammas_are" =>
+        {
+            identity.mode()?.to_string()
+        }
+        label => label?,
+    };
     Ok((
         identity.name()?.to_string(),
         identity.env_id()?.to_string(),

@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use hra_core::{AdvantageMode, GammaReading};
 use serde_json::Value;
 
 use super::{config_json, write_atomic};
@@ -87,6 +88,17 @@ pub enum IdentityError {
         field: String,
         /// What it holds.
         value: Value,
+    },
+    /// `run.advantage.hyp.gammas_are` of an HRA-Hyp run is no reading hra knows.
+    #[error(
+        "{}: run.advantage.hyp.gammas_are = {value:?}; expected \"abscissae\" or \"head-discounts\"",
+        path.display()
+    )]
+    UnknownReading {
+        /// The file.
+        path: PathBuf,
+        /// What it holds.
+        value: String,
     },
     /// The field is no whole number.
     #[error(
@@ -180,6 +192,26 @@ impl RunIdentity {
         self.text("advantage.hyp.gammas_are")
     }
 
+    /// `run.advantage.mode` as plot and report label runs: HRA-Hyp with the letter of its γ
+    /// reading (`hra-hyp-A`, `hra-hyp-B`; docs/algorithms.md §4.3), since which reading ran is part
+    /// of what was run; other modes as they are.
+    ///
+    /// # Errors
+    /// The mode's or (HRA-Hyp) the reading's [`IdentityError`], [`IdentityError::UnknownReading`].
+    pub fn mode_label(&self) -> Result<String, IdentityError> {
+        let mode = self.mode()?;
+        if mode != AdvantageMode::HraHyp.name() {
+            return Ok(mode.to_string());
+        }
+        let gammas_are = self.gammas_are()?;
+        let reading =
+            GammaReading::from_name(gammas_are).ok_or_else(|| IdentityError::UnknownReading {
+                path: self.path.clone(),
+                value: gammas_are.to_string(),
+            })?;
+        Ok(format!("{mode}-{}", reading.letter()))
+    }
+
     /// `run.seed`.
     ///
     /// # Errors
@@ -191,5 +223,40 @@ impl RunIdentity {
             field: "run.seed".into(),
             value: value.clone(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn identity(advantage: Value) -> RunIdentity {
+        RunIdentity {
+            path: PathBuf::from("run/config.json"),
+            record: serde_json::json!({ "run": { "advantage": advantage } }),
+        }
+    }
+
+    #[test]
+    fn hra_hyp_is_labelled_with_its_reading_and_other_modes_as_they_are() {
+        let label = |advantage| identity(advantage).mode_label();
+        let hyp =
+            |reading: &str| serde_json::json!({"mode": "hra-hyp", "hyp": {"gammas_are": reading}});
+        assert_eq!(label(hyp("abscissae")).unwrap(), "hra-hyp-A");
+        assert_eq!(label(hyp("head-discounts")).unwrap(), "hra-hyp-B");
+        assert_eq!(
+            label(serde_json::json!({"mode": "hra-avg"})).unwrap(),
+            "hra-avg"
+        );
+        let unknown = label(hyp("discounts")).unwrap_err();
+        assert!(matches!(unknown, IdentityError::UnknownReading { .. }));
+        assert_eq!(
+            unknown.to_string(),
+            "run/config.json: run.advantage.hyp.gammas_are = \"discounts\"; expected \"abscissae\" or \"head-discounts\""
+        );
+        assert!(matches!(
+            label(serde_json::json!({"mode": "hra-hyp"})).unwrap_err(),
+            IdentityError::Missing { field, .. } if field == "run.advantage.hyp.gammas_are"
+        ));
     }
 }
