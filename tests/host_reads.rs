@@ -1,7 +1,8 @@
 //! The device→host reads of an update (issue 26, item 2): on a GPU each read is a
-//! synchronisation, so a rollout of T steps may read T + 1 times — the logits of every step (the
-//! actions are sampled from them on the host) and, once after the last step, every step's values
-//! with the bootstrap row — and each minibatch step once (its statistics and gradient norm
+//! synchronisation, so a rollout of T steps may read T + 1 times — once per step (on a CPU the
+//! logits the actions are sampled from; on a GPU the actions, drawn there) and, once after the
+//! last step, every step's values with the bootstrap row (on a GPU with the log-probabilities) —
+//! and each minibatch step once (its statistics and gradient norm
 //! together), whether it is gathered on the host or selected on the device. Counted by `hra_ppo::host_reads` on flex and, built with `--features wgpu`, on
 //! wgpu (lavapipe on CI), so a change that reads more fails the suite. On wgpu the device's
 //! memory in use is also held flat from update to update.

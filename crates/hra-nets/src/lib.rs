@@ -37,6 +37,7 @@
 
 mod actor_critic;
 mod config;
+mod device_kind;
 mod heads;
 pub mod impala;
 pub mod init;
@@ -51,6 +52,7 @@ mod trunk;
 
 pub use actor_critic::ActorCritic;
 pub use config::{Arch, NetConfig, NetError, NetField, ResolvedNet};
+pub use device_kind::is_cpu;
 pub use heads::{PolicyHead, ValueHeads, linear_heads};
 pub use impala::ImpalaTrunk;
 pub use input::{InputLayout, obs_to_tensor};

@@ -25,9 +25,7 @@ use burn::backend::autodiff::checkpoint::strategy::CheckpointStrategy;
 use burn::backend::autodiff::grads::Gradients;
 use burn::backend::autodiff::ops::{Backward, Ops, OpsKind};
 use burn::backend::tensor::FloatTensor;
-use burn::backend::{
-    Autodiff, Backend, Dispatch, DispatchDevice, TensorMetadata, backend_extension,
-};
+use burn::backend::{Autodiff, Backend, Dispatch, TensorMetadata, backend_extension};
 use burn::prelude::*;
 use burn::tensor::{DType, TensorData};
 
@@ -107,15 +105,10 @@ pub fn enabled_on(device: &Device) -> bool {
     cpu_kernels() == CpuKernels::Nhwc && supports(device)
 }
 
-/// Whether `device` (with or without autodiff) runs [`NhwcOps`]: flex and ndarray do.
+/// Whether `device` (with or without autodiff) runs [`NhwcOps`]: the CPU backends, flex and
+/// ndarray, do ([`is_cpu`](crate::is_cpu)).
 pub fn supports(device: &Device) -> bool {
-    match device.clone().inner().as_dispatch() {
-        #[cfg(feature = "flex")]
-        DispatchDevice::Flex(_) => true,
-        #[cfg(feature = "ndarray")]
-        DispatchDevice::NdArray(_) => true,
-        _ => false,
-    }
+    crate::is_cpu(device)
 }
 
 /// [`NhwcOps::conv3x3_same`] on tensors: `x: [B, H, W, C]`, `weight: [O, C, 3, 3]`, `bias: [O]`.

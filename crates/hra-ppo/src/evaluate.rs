@@ -11,7 +11,7 @@ use hra_nets::{ActorCritic, TrunkModule};
 use rand::SeedableRng;
 use rand_chacha::ChaCha12Rng;
 
-use crate::policy::{infer, sample};
+use crate::policy::{act, host};
 
 /// What to evaluate on and how to act.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,8 +91,9 @@ pub fn evaluate_observed<T: TrunkModule>(
             finished: &finished,
             quota: &quota,
         });
-        let (logits, _) = infer(model, &buffers.obs, envs, device);
+        let (logits, _) = model.forward(model.obs_tensor(&buffers.obs, envs, device));
         if spec.greedy {
+            let logits = host(logits);
             for (a, row) in actions.iter_mut().zip(logits.chunks_exact(num_actions)) {
                 // First maximum, as torch.argmax.
                 let best = row
@@ -102,7 +103,8 @@ pub fn evaluate_observed<T: TrunkModule>(
                 *a = best as i64;
             }
         } else {
-            sample(&logits, num_actions, &mut rng, &mut actions, &mut logp);
+            // The log-probabilities (on a GPU left on the device) are not needed here.
+            let _ = act(logits, &mut rng, &mut actions, &mut logp);
         }
         for (s, &a) in step_actions.iter_mut().zip(&actions) {
             *s = a as usize;

@@ -26,7 +26,7 @@ pub mod config;
 mod error;
 pub mod evaluate;
 pub mod losses;
-mod policy;
+pub mod policy;
 pub mod step;
 pub mod throughput;
 pub mod trainer;

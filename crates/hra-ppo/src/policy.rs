@@ -1,17 +1,22 @@
 //! The policy acting on a plain device (no autodiff graph, burn.md G12): a batch of u8
-//! observations in, logits and per-head values back on the host as whole `Vec`s, and one action
-//! sampled per row in f64. Rollouts ([`crate::Trainer`]) and evaluation ([`mod@crate::evaluate`])
-//! act through these functions, so both sample the same way; [`crate::step`] reads its
-//! statistics back with [`host`] too. Every device→host read goes through [`host`], which counts
-//! them per thread ([`host_reads`]): on a GPU each is a synchronisation, so the rollout's budget
-//! (one read per environment step) is held by a test.
+//! observations in, logits and per-head values out, and one action drawn per row from one
+//! uniform of the caller's stream. Rollouts ([`crate::Trainer`]) and evaluation
+//! ([`mod@crate::evaluate`]) act through [`act`], so both draw the same way; [`crate::step`]
+//! reads its statistics back with [`host`] too. Every device→host read goes through [`host`],
+//! which counts them per thread ([`host_reads`]): on a GPU each is a synchronisation, so the
+//! rollout's budget (one read per environment step: the actions) is held by a test.
+//!
+//! Where the actions are drawn: on a CPU backend the logits are read back and [`sample`] draws
+//! in f64 (bit-identical to every earlier hra run); on a GPU [`sample_on_device`] draws from the
+//! same uniforms there and only the actions come back, the log-probabilities staying on the
+//! device until the rollout reads them once with its values.
 
 use std::cell::Cell;
 
 use burn::prelude::*;
+use burn::tensor::activation::{log_softmax, softmax};
 use hra_nets::{ActorCritic, TrunkModule};
 use rand::Rng;
-use rand_chacha::ChaCha12Rng;
 
 /// Runs the plain-device policy on a batch of u8 observations; returns `(logits [B·A], values [B·H])`.
 pub(crate) fn infer<T: TrunkModule>(
@@ -42,11 +47,14 @@ pub(crate) fn host<const D: usize>(t: Tensor<D>) -> Vec<f32> {
     t.into_data().iter::<f32>().collect()
 }
 
-/// Samples one action per row of `logits` (`[B, A]`) by inverse CDF in f64; returns its log-prob.
-pub(crate) fn sample(
+/// Samples one action per row of `logits` (`[B, A]`, host memory) by inverse CDF in f64, one
+/// uniform `u` from `rng` per row in row order: the first action `a` with
+/// `u · Σ_j exp(x_j − max) < Σ_{j≤a} exp(x_j − max)`. Writes each row's action and its
+/// log-probability `x_a − log Σ_j exp(x_j)`.
+pub fn sample(
     logits: &[f32],
     num_actions: usize,
-    rng: &mut ChaCha12Rng,
+    rng: &mut impl Rng,
     actions: &mut [i64],
     logp: &mut [f32],
 ) {
@@ -67,4 +75,54 @@ pub(crate) fn sample(
         actions[b] = pick as i64;
         logp[b] = (row[pick] as f64 - log_z) as f32;
     }
+}
+
+/// One step's actions drawn from `logits` (`[B, A]`, on the device the policy ran on), one
+/// uniform from `rng` per row in row order — the same stream, whatever the backend. On a CPU
+/// backend ([`hra_nets::is_cpu`]) the logits are read back (one read) and [`sample`] writes
+/// `actions` and `logp`; returns `None`. On a GPU [`sample_on_device`] draws there and reads
+/// only the actions (one read); `logp` is left alone and the log-probabilities are returned,
+/// `[B]` on the device, for the caller to read with other tensors.
+pub fn act(
+    logits: Tensor<2>,
+    rng: &mut impl Rng,
+    actions: &mut [i64],
+    logp: &mut [f32],
+) -> Option<Tensor<1>> {
+    let [_, num_actions] = logits.dims();
+    if hra_nets::is_cpu(&logits.device()) {
+        sample(&host(logits), num_actions, rng, actions, logp);
+        return None;
+    }
+    let uniforms: Vec<f64> = actions.iter().map(|_| rng.random::<f64>()).collect();
+    let (picked, logp) = sample_on_device(logits, &uniforms);
+    actions.copy_from_slice(&picked);
+    Some(logp)
+}
+
+/// Inverse-CDF sampling on the device, row `b` with uniform `uniforms[b]`: the action is the
+/// number of cumulative softmax probabilities `≤ u_b` (at most `A − 1`), i.e. the first action
+/// whose cumulative probability exceeds `u_b` — [`sample`]'s pick, computed in f32 rather than
+/// f64, so a draw within rounding of a boundary may take the neighbour. Returns the actions
+/// (one device→host read) and their log-probabilities `[B]`, still on the device.
+///
+/// # Panics
+/// If `uniforms.len()` is not the number of rows.
+pub fn sample_on_device(logits: Tensor<2>, uniforms: &[f64]) -> (Vec<i64>, Tensor<1>) {
+    let [rows, num_actions] = logits.dims();
+    assert_eq!(uniforms.len(), rows, "one uniform per row of logits");
+    let device = logits.device();
+    let u: Vec<f32> = uniforms.iter().map(|&u| u as f32).collect();
+    let u = Tensor::<2>::from_data(TensorData::new(u, [rows, 1]), &device);
+    let cdf = softmax(logits.clone(), 1).cumsum(1);
+    let picked = cdf
+        .lower_equal(u.expand([rows, num_actions]))
+        .float()
+        .sum_dim(1)
+        .clamp_max((num_actions - 1) as f32); // [B, 1]
+    let logp = log_softmax(logits, 1)
+        .gather(1, picked.clone().int())
+        .reshape([rows]);
+    let actions = host(picked).into_iter().map(|a| a as i64).collect();
+    (actions, logp)
 }

@@ -39,7 +39,7 @@ pub use metrics::{PhaseTimes, UpdateMetrics};
 pub use resolve::{ResolvedTrainer, TrainerConfig};
 pub use rollout::Rollout;
 
-use crate::policy::{host, host_reads, infer, sample};
+use crate::policy::{act, host, host_reads, infer};
 use crate::step::PpoStep;
 use crate::{ConfigError, PpoError};
 
@@ -72,7 +72,6 @@ pub struct TrainerOn<T: TrunkModule> {
     cfg: TrainerConfig,
     heads: ResolvedHeads,
     obs_len: usize,
-    num_actions: usize,
     /// The plain device the policy acts on.
     device: Device,
     /// The network on the autodiff device, its Adam state and the minibatch step.
@@ -146,7 +145,6 @@ impl<T: TrunkModule> TrainerOn<T> {
         Ok(Self {
             heads,
             obs_len,
-            num_actions: env.num_actions,
             device,
             learner,
             venv,
@@ -228,8 +226,9 @@ impl<T: TrunkModule> TrainerOn<T> {
     }
 
     /// Device→host reads the last update's rollout made (0 before the first update): one per
-    /// environment step (the logits the actions are sampled from) and one for every step's
-    /// values with the bootstrap row, plus one for the true final observations' values when
+    /// environment step (on a CPU the logits the actions are sampled from, on a GPU the actions
+    /// drawn there) and one for every step's values with the bootstrap row (on a GPU with every
+    /// step's log-probabilities), plus one for the true final observations' values when
     /// `ppo.bootstrap_truncation` met a truncation. On a GPU each read is a synchronisation.
     pub fn rollout_host_reads(&self) -> u64 {
         self.rollout_host_reads
@@ -253,11 +252,13 @@ impl<T: TrunkModule> TrainerOn<T> {
         let (mut env_s, mut inference_s) = (0.0, 0.0);
 
         // 1. collect (§1.4 steps 1–2): act with a plain-device copy (burn.md G12), no autodiff graph.
-        // One device→host read per step (the logits, to sample from); the values stay on the
-        // device and are read once, with the bootstrap row, after the last step.
+        // One device→host read per step (on a CPU the logits, on a GPU the actions drawn there:
+        // `act`); the values — and on a GPU the log-probabilities — stay on the device and are
+        // read once, with the bootstrap row, after the last step.
         let reads_before = host_reads();
         let policy = self.model().valid();
         let mut step_values: Vec<Tensor<2>> = Vec::with_capacity(t_len + 1);
+        let mut step_logp: Vec<Tensor<1>> = Vec::new(); // GPU only: `act` left them there
         let mut dones = vec![false; n];
         let mut pending_final: Vec<(usize, usize)> = Vec::new(); // (t, env) truncations to bootstrap
         let mut final_obs: Vec<u8> = Vec::new();
@@ -267,15 +268,13 @@ impl<T: TrunkModule> TrainerOn<T> {
             self.buf.obs[row * obs_len..(row + n) * obs_len].copy_from_slice(&self.step.obs);
             let (logits, values) =
                 policy.forward(policy.obs_tensor(&self.step.obs, n, &self.device));
-            let logits = host(logits);
             step_values.push(values);
-            sample(
-                &logits,
-                self.num_actions,
+            step_logp.extend(act(
+                logits,
                 &mut self.rng,
                 &mut self.buf.actions[row..row + n],
                 &mut self.buf.logp[row..row + n],
-            );
+            ));
             inference_s += clock.elapsed().as_secs_f64();
 
             let clock = Instant::now();
@@ -307,12 +306,22 @@ impl<T: TrunkModule> TrainerOn<T> {
         }
         let clock = Instant::now();
         // Bootstrap V(obs[T]) with the same (pre-update) parameters (§5.2), then every step's
-        // values in one read: `[T + 1, N, H]` row-major, the rollout's layout.
+        // values in one read: `[T + 1, N, H]` row-major, the rollout's layout — on a GPU followed
+        // by every step's log-probabilities, `[T, N]`, in the same read.
         let (_, last) = policy.forward(policy.obs_tensor(&self.step.obs, n, &self.device));
         step_values.push(last);
-        self.buf
-            .values
-            .copy_from_slice(&host(Tensor::cat(step_values, 0)));
+        let values = Tensor::cat(step_values, 0);
+        if step_logp.is_empty() {
+            self.buf.values.copy_from_slice(&host(values));
+        } else {
+            let values_len = self.buf.values.len();
+            let read = host(Tensor::cat(
+                vec![values.reshape([values_len]), Tensor::cat(step_logp, 0)],
+                0,
+            ));
+            self.buf.values.copy_from_slice(&read[..values_len]);
+            self.buf.logp.copy_from_slice(&read[values_len..]);
+        }
         // V_i(true final obs) for every head, for time-limit bootstrapping (§5.3).
         self.buf.final_values.fill(0.0);
         if !pending_final.is_empty() {

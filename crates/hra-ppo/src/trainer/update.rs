@@ -71,7 +71,7 @@ impl<T: TrunkModule> TrainerOn<T> {
             self.learner.model().input_layout(),
             InputLayout::Nchw | InputLayout::Nhwc
         );
-        !hra_nets::nhwc_ops::supports(&self.device) && one_row_each
+        !hra_nets::is_cpu(&self.device) && one_row_each
     }
 
     /// Runs `ppo.epochs` passes of PPO steps over the rollout in `self.buf` (its advantages and
