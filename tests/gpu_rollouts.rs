@@ -94,3 +94,32 @@ fn actions_drawn_on_wgpu_are_the_host_draws() {
         .count();
     assert!(counts > num_actions / 2, "the draws cover most actions");
 }
+
+/// The values of a count of observations that changes from rollout to rollout (the truncated
+/// episodes' final observations) run on a GPU in fixed batches, the last padded: the same
+/// values as the CPU's one batch, none lost or shifted — 7 observations in batches of 3.
+#[test]
+fn values_in_fixed_batches_on_wgpu_are_the_cpu_values() {
+    let net = hra_nets::NetConfig {
+        arch: hra_nets::Arch::Impala,
+        channels: vec![4, 4, 4],
+        hidden: 16,
+        obs_scale: 1.0 / 255.0,
+        ..hra_nets::NetConfig::default()
+    };
+    let (batch, hwc, heads) = (7, [8, 8, 3], 2);
+    let obs: Vec<u8> = (0..batch * 192).map(|i| (i * 13 % 251) as u8).collect();
+    let values = |device: &Device| {
+        let model = hra_nets::ActorCritic::<hra_nets::Trunk>::new(&net, hwc, 5, heads, 3, device)
+            .expect("net");
+        hra_ppo::policy::values_in_batches_of(&model, &obs, batch, 3, device)
+    };
+    let (cpu, gpu) = (values(&Device::flex()), values(&wgpu()));
+    assert_eq!(gpu.len(), batch * heads);
+    for (k, (g, c)) in gpu.iter().zip(&cpu).enumerate() {
+        assert!(
+            (g - c).abs() <= 1e-5 * (1.0 + c.abs()),
+            "value {k}: {g} vs {c}"
+        );
+    }
+}

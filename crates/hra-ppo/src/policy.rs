@@ -29,6 +29,37 @@ pub(crate) fn infer<T: TrunkModule>(
     (host(logits), host(values))
 }
 
+/// Per-head values `[B·H]` of `batch` observations (concatenated u8), read in one read. On a GPU
+/// they run in batches of exactly `rows` rows, the last padded with zero observations whose
+/// values are dropped, so a count that changes from rollout to rollout (truncations met) meets
+/// only kernel shapes already compiled and tuned; on a CPU in one batch, as
+/// [`infer`] runs it.
+pub fn values_in_batches_of<T: TrunkModule>(
+    model: &ActorCritic<T>,
+    obs: &[u8],
+    batch: usize,
+    rows: usize,
+    device: &Device,
+) -> Vec<f32> {
+    if hra_nets::is_cpu(device) {
+        return infer(model, obs, batch, device).1;
+    }
+    let obs_len = obs.len() / batch;
+    let heads = model.num_heads();
+    let mut padded = vec![0u8; rows * obs_len];
+    let values: Vec<Tensor<2>> = obs
+        .chunks(rows * obs_len)
+        .map(|chunk| {
+            padded[..chunk.len()].copy_from_slice(chunk);
+            padded[chunk.len()..].fill(0);
+            model.forward(model.obs_tensor(&padded, rows, device)).1
+        })
+        .collect();
+    let mut read = host(Tensor::cat(values, 0));
+    read.truncate(batch * heads);
+    read
+}
+
 thread_local! {
     /// Device→host reads made by [`host`] on this thread.
     static HOST_READS: Cell<u64> = const { Cell::new(0) };

@@ -39,7 +39,7 @@ pub use metrics::{PhaseTimes, UpdateMetrics};
 pub use resolve::{ResolvedTrainer, TrainerConfig};
 pub use rollout::Rollout;
 
-use crate::policy::{act, host, host_reads, infer};
+use crate::policy::{act, host, host_reads, infer, values_in_batches_of};
 use crate::step::PpoStep;
 use crate::{ConfigError, PpoError};
 
@@ -325,7 +325,8 @@ impl<T: TrunkModule> TrainerOn<T> {
         // V_i(true final obs) for every head, for time-limit bootstrapping (§5.3).
         self.buf.final_values.fill(0.0);
         if !pending_final.is_empty() {
-            let (_, fv) = infer(&policy, &final_obs, pending_final.len(), &self.device);
+            let fv =
+                values_in_batches_of(&policy, &final_obs, pending_final.len(), n, &self.device);
             for (k, &(t, i)) in pending_final.iter().enumerate() {
                 let at = (t * n + i) * h;
                 self.buf.final_values[at..at + h].copy_from_slice(&fv[k * h..(k + 1) * h]);
