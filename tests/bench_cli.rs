@@ -269,6 +269,7 @@ fn rollout_times_a_config_end_to_end() {
         r["update_steps_per_s"].as_f64().expect("update"),
     );
     assert!(rollout > update && update > 0.0, "{r}");
+    assert!(r["warmup_update_s"].as_f64().expect("warm-up") > 0.0, "{r}");
     let percent: f64 = ["env", "inference", "advantage", "update"]
         .iter()
         .map(|k| r["phases_percent"][k].as_f64().expect("share"))

@@ -309,6 +309,10 @@ fn rollout(settings: &RolloutSettings) -> Result<ExitCode> {
         timed.update_s,
     ];
     let all = phases.iter().sum::<f64>().max(f64::MIN_POSITIVE);
+    // The warm-up update's seconds: on a GPU the first use of each kernel shape compiles it (and,
+    // with autotune, times its candidates), so this is what a run pays once per process.
+    let w = &times[0];
+    let warmup_s = w.env_s + w.inference_s + w.advantage_s + w.update_s;
     let [env, inference, advantage, update] = phases.map(|s| 100.0 * s / all);
     let report = json!({
         "bench": "rollout",
@@ -322,6 +326,7 @@ fn rollout(settings: &RolloutSettings) -> Result<ExitCode> {
         "updates": settings.updates,
         "rollout_steps_per_s": rollout_sps,
         "update_steps_per_s": update_sps,
+        "warmup_update_s": warmup_s,
         "phases_percent": {
             "env": env,
             "inference": inference,
@@ -333,7 +338,7 @@ fn rollout(settings: &RolloutSettings) -> Result<ExitCode> {
         serde_json::to_string_pretty(&report).context("serialising the report")? + "\n"
     } else {
         format!(
-            "rollout {} ({} envs × {} steps) on {} ({device_name}, {}): {rollout_sps:.0} steps/s env + inference, {update_sps:.0} steps/s with the update (median of {} updates after 1 warm-up; env {env:.0} %, inference {inference:.0} %, advantage {advantage:.0} %, update {update:.0} %)\n",
+            "rollout {} ({} envs × {} steps) on {} ({device_name}, {}): {rollout_sps:.0} steps/s env + inference, {update_sps:.0} steps/s with the update (median of {} updates after 1 warm-up of {warmup_s:.1} s; env {env:.0} %, inference {inference:.0} %, advantage {advantage:.0} %, update {update:.0} %)\n",
             cfg.env.id,
             cfg.ppo.num_envs,
             cfg.ppo.num_steps,
