@@ -21,7 +21,8 @@
 #
 # --quick: the same steps at toy sizes (the tiny MiniGrid config, 1 update; the MiniGrid CNN's
 # 7×7 training step at batch 64) so that the script itself is tested on a CPU machine, against
-# wgpu on lavapipe (tests/gpu_check.rs). --hra PATH runs that binary instead of a bundle's.
+# wgpu on lavapipe (tests/gpu_check.rs). --hra PATH runs that binary instead of a bundle's;
+# --backends picks the GPU backends (default cuda,wgpu: each that the binary has and can use).
 #
 # Needs bash, coreutils and python3 (the standard library; tools/gpu/check_results.py does the
 # JSON and CSV work); PyTorch only for the peer.
@@ -29,7 +30,7 @@ set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
-usage="usage: tools/gpu/check.sh [--bundle DIR | --hra PATH] [--out FILE] [--python PY] [--budget SECONDS] [--quick]"
+usage="usage: tools/gpu/check.sh [--bundle DIR | --hra PATH] [--out FILE] [--backends cuda,wgpu] [--python PY] [--budget SECONDS] [--quick]"
 bad_usage() { # one line naming the problem and the fix, exit 2
     echo "check.sh: $1" >&2
     exit 2
@@ -40,16 +41,18 @@ bundle_given=0
 hra=""
 out="gpu-check.json"
 python="python3"
+backends="cuda,wgpu"
 budget=280
 quick=0
 while (($#)); do
     case $1 in
-    --bundle | --hra | --out | --python | --budget)
+    --bundle | --hra | --out | --backends | --python | --budget)
         (($# >= 2)) && [[ -n $2 ]] || bad_usage "$1 needs a value; $usage"
         case $1 in
         --bundle) bundle=$2 bundle_given=1 ;;
         --hra) hra=$2 ;;
         --out) out=$2 ;;
+        --backends) backends=$2 ;;
         --python) python=$2 ;;
         --budget) budget=$2 ;;
         esac
@@ -61,6 +64,7 @@ while (($#)); do
     esac
 done
 [[ $budget =~ ^[0-9]+$ ]] && ((budget > 0)) || bad_usage "--budget $budget: a whole number of seconds, e.g. --budget 280"
+[[ ,$backends, =~ ^(,(cuda|wgpu))+,$ ]] || bad_usage "--backends $backends: a comma-separated list of cuda and wgpu, e.g. --backends cuda"
 command -v python3 >/dev/null || bad_usage "python3 not found: the check's bookkeeping (tools/gpu/check_results.py) needs it"
 if [[ -n $hra ]]; then
     [[ -f $hra && -x $hra ]] || bad_usage "--hra $hra: not an executable file; pass the hra binary, or --bundle DIR"
@@ -213,7 +217,9 @@ gpu_backends=()
 for b in cuda wgpu; do
     state="" what=""
     IFS=$'\t' read -r state what < <(results backend "$work/devices.out" "$b") || true
-    if [[ $state == usable ]]; then
+    if [[ ,$backends, != *,$b,* ]]; then
+        record --step "backend-$b" --status skipped --reason "not asked for (--backends $backends)"
+    elif [[ $state == usable ]]; then
         gpu_backends+=("$b")
     else
         record --step "backend-$b" --status skipped --reason "$what"
@@ -225,6 +231,7 @@ done
 equality() {
     local name=$1 config=$2 updates=$3 limit=$4
     shift 4
+    ((${#gpu_backends[@]})) || return 0
     local per_update
     per_update=$(results per-update "$config")
     local train=(train "$config" --set eval.interval=0 --set "total_steps=$((updates * per_update))" "$@")
@@ -280,9 +287,7 @@ for b in "${gpu_backends[@]}"; do
 done
 
 # 4. The rollout config's first update against flex's.
-if ((${#gpu_backends[@]})); then
-    equality rollout-config "$rollout_config" 1 150 "${rollout_sets[@]}"
-fi
+equality rollout-config "$rollout_config" 1 150 "${rollout_sets[@]}"
 
 meta seconds "$SECONDS" --json
 results report "$records" "$out"
