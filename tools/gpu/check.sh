@@ -27,6 +27,7 @@
 # Needs bash, coreutils and python3 (the standard library; tools/gpu/check_results.py does the
 # JSON and CSV work); PyTorch only for the peer.
 set -euo pipefail
+export LC_ALL=C # `.` as the decimal point of $EPOCHREALTIME and awk, whatever the machine's locale
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
