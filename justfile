@@ -75,6 +75,45 @@ report DIR *ARGS:
 bench *ARGS:
     cargo bench --workspace {{ARGS}}
 
+# What target/gpu-bundle/ holds: the hra binary under the lean `gpu-check` profile with FEATURES,
+# xz-compressed; this machine's Vulkan loader (Debian's libvulkan1), which tools/gpu/check.sh uses
+# only where the GPU machine has none; manifest.json (features, commit, sizes). Bring that folder
+# and the working tree to the GPU machine and run `tools/gpu/check.sh --bundle target/gpu-bundle`.
+# The GPU check's bundle in target/gpu-bundle/ (docs/gpu.md; `just gpu-bundle wgpu` without cuda).
+gpu-bundle FEATURES="wgpu,cuda":
+    #!/usr/bin/env bash
+    set -euo pipefail
+    cargo build --profile gpu-check --features {{FEATURES}} --bin hra
+    binary="${CARGO_TARGET_DIR:-target}/gpu-check/hra"
+    bundle=target/gpu-bundle
+    rm -rf "$bundle" && mkdir -p "$bundle"
+    xz -T0 -6 -c "$binary" > "$bundle/hra.xz"
+    loader=/usr/lib/x86_64-linux-gnu/libvulkan.so.1
+    if [ -f "$loader" ]; then
+        cp -L "$loader" "$bundle/libvulkan.so.1"
+    else
+        echo "gpu-bundle: $loader is missing (apt-get install libvulkan1); the bundle has no Vulkan loader" >&2
+    fi
+    dirty=$(if [ -n "$(git status --porcelain --untracked-files=no)" ]; then echo true; else echo false; fi)
+    python3 - "$binary" "$bundle" "{{FEATURES}}" "$(git rev-parse HEAD)" "$dirty" "$(rustc --version)" <<'PY'
+    import hashlib, json, os, re, sys, time
+    binary, bundle, features, commit, dirty, rustc = sys.argv[1:]
+    data = open(binary, 'rb').read()
+    # The newest glibc symbol version the binary needs: the GPU machine's glibc must be as new.
+    glibc = max(re.findall(rb'GLIBC_(\d+)\.(\d+)', data) or [(b'0', b'0')], key=lambda v: (int(v[0]), int(v[1])))
+    files = sorted(os.listdir(bundle))
+    manifest = {'features': features.split(','), 'profile': 'gpu-check', 'commit': commit,
+                'uncommitted_changes': dirty == 'true', 'rustc': rustc,
+                'built': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
+                'glibc_needed': f'{int(glibc[0])}.{int(glibc[1])}',
+                'binary_bytes': len(data), 'binary_sha256': hashlib.sha256(data).hexdigest(),
+                'files': {f: os.path.getsize(os.path.join(bundle, f)) for f in files}}
+    json.dump(manifest, open(os.path.join(bundle, 'manifest.json'), 'w'), indent=1)
+    mib = lambda n: f'{n / 2**20:.1f} MiB'
+    print(f"gpu-bundle: {bundle}: hra {mib(len(data))} ({features}), compressed {mib(manifest['files']['hra.xz'])}; "
+          f"{mib(sum(manifest['files'].values()))} in all, glibc >= {manifest['glibc_needed']}")
+    PY
+
 # A Python with PyTorch for the peers in tools/peers/ (about 1 GB download).
 peer-venv:
     python3 -m venv peer && peer/bin/pip install torch numpy
