@@ -79,7 +79,6 @@ bench *ARGS:
 # xz-compressed; this machine's Vulkan loader (Debian's libvulkan1), which tools/gpu/check.sh uses
 # only where the GPU machine has none; manifest.json (features, commit, sizes). Bring that folder
 # and the working tree to the GPU machine and run `tools/gpu/check.sh --bundle target/gpu-bundle`.
-# The GPU check's bundle in target/gpu-bundle/ (docs/gpu.md; `just gpu-bundle wgpu` without cuda).
 gpu-bundle FEATURES="wgpu,cuda":
     #!/usr/bin/env bash
     set -euo pipefail

@@ -24,6 +24,7 @@ fn check_sh(args: &[&str]) -> Output {
 }
 
 /// A positive, finite number at `path` (JSON pointer) of the report, or the assertion says where.
+#[cfg(feature = "wgpu")]
 fn positive(report: &Value, path: &str) -> f64 {
     let v = report.pointer(path).and_then(Value::as_f64);
     assert!(
@@ -34,6 +35,7 @@ fn positive(report: &Value, path: &str) -> f64 {
 }
 
 /// The step named `name` of the report's `steps`.
+#[cfg(feature = "wgpu")]
 fn step<'a>(report: &'a Value, name: &str) -> &'a Value {
     report["steps"]
         .as_array()
