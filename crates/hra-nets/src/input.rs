@@ -27,7 +27,7 @@ pub enum InputLayout {
 /// `layout` (`[B, C, H, W]`, `[B, H, W, C]` or unfolded patches) (§1.1: uint8 HWC → float
 /// CHW / 255). On a CPU backend ([`is_cpu`](crate::is_cpu)) in a single host pass; on a GPU the
 /// bytes go up as they are, four to a 32-bit word, and are unpacked, scaled and laid out there
-/// ([`unpack_on_device`]): a quarter of an f32 upload, and the same floats bit for bit (a byte's
+/// (`unpack_on_device`): a quarter of an f32 upload, and the same floats bit for bit (a byte's
 /// `f32` times `scale` is one rounding wherever it is computed).
 ///
 /// # Panics

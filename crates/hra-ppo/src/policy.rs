@@ -2,7 +2,7 @@
 //! observations in, logits and per-head values out, and one action drawn per row from one
 //! uniform of the caller's stream. Rollouts ([`crate::Trainer`]) and evaluation
 //! ([`mod@crate::evaluate`]) act through [`act`], so both draw the same way; [`crate::step`]
-//! reads its statistics back with [`host`] too. Every device→host read goes through [`host`],
+//! reads its statistics back with `host` too. Every device→host read goes through `host`,
 //! which counts them per thread ([`host_reads`]): on a GPU each is a synchronisation, so the
 //! rollout's budget (one read per environment step: the actions) is held by a test.
 //!
@@ -33,7 +33,7 @@ pub(crate) fn infer<T: TrunkModule>(
 /// they run in batches of exactly `rows` rows, the last padded with zero observations whose
 /// values are dropped, so a count that changes from rollout to rollout (truncations met) meets
 /// only kernel shapes already compiled and tuned; on a CPU in one batch, as
-/// [`infer`] runs it.
+/// `infer` runs it.
 pub fn values_in_batches_of<T: TrunkModule>(
     model: &ActorCritic<T>,
     obs: &[u8],
@@ -61,7 +61,7 @@ pub fn values_in_batches_of<T: TrunkModule>(
 }
 
 thread_local! {
-    /// Device→host reads made by [`host`] on this thread.
+    /// Device→host reads made by `host` on this thread.
     static HOST_READS: Cell<u64> = const { Cell::new(0) };
 }
 
