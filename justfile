@@ -76,9 +76,11 @@ bench *ARGS:
     cargo bench --workspace {{ARGS}}
 
 # What target/gpu-bundle/ holds: the hra binary under the lean `gpu-check` profile with FEATURES,
-# xz-compressed; this machine's Vulkan loader (Debian's libvulkan1), which tools/gpu/check.sh uses
-# only where the GPU machine has none; manifest.json (features, commit, sizes). Bring that folder
-# and the working tree to the GPU machine and run `tools/gpu/check.sh --bundle target/gpu-bundle`.
+# xz-compressed; this machine's Vulkan loader (Debian's libvulkan1) and, in libs/, the other
+# shared libraries the binary needs beyond glibc and libstdc++, which tools/gpu/check.sh uses only
+# where the GPU machine has none; manifest.json (features, commit, sizes). Bring that folder and
+# the working tree to the GPU machine and run `tools/gpu/check.sh --bundle target/gpu-bundle`.
+# The GPU check's bundle in target/gpu-bundle/ (docs/gpu.md; `just gpu-bundle wgpu` without cuda).
 gpu-bundle FEATURES="wgpu,cuda":
     #!/usr/bin/env bash
     set -euo pipefail
@@ -93,6 +95,15 @@ gpu-bundle FEATURES="wgpu,cuda":
     else
         echo "gpu-bundle: $loader is missing (apt-get install libvulkan1); the bundle has no Vulkan loader" >&2
     fi
+    # Shared libraries the binary needs beyond glibc, libstdc++ and libgcc (a cuda build's LLVM
+    # links libz and libzstd), for a GPU machine without them.
+    mkdir -p "$bundle/libs"
+    ldd "$binary" | awk '$3 ~ /^\// {print $1, $3}' | while read -r name path; do
+        case "$name" in
+            libc.so*|libm.so*|libdl.so*|libpthread.so*|librt.so*|libgcc_s.so*|libstdc++.so*|ld-linux*) ;;
+            *) cp -L "$path" "$bundle/libs/$name" ;;
+        esac
+    done
     dirty=$(if [ -n "$(git status --porcelain --untracked-files=no)" ]; then echo true; else echo false; fi)
     python3 - "$binary" "$bundle" "{{FEATURES}}" "$(git rev-parse HEAD)" "$dirty" "$(rustc --version)" <<'PY'
     import hashlib, json, os, re, sys, time
@@ -100,7 +111,7 @@ gpu-bundle FEATURES="wgpu,cuda":
     data = open(binary, 'rb').read()
     # The newest glibc symbol version the binary needs: the GPU machine's glibc must be as new.
     glibc = max(re.findall(rb'GLIBC_(\d+)\.(\d+)', data) or [(b'0', b'0')], key=lambda v: (int(v[0]), int(v[1])))
-    files = sorted(os.listdir(bundle))
+    files = sorted(os.path.relpath(os.path.join(d, f), bundle) for d, _, fs in os.walk(bundle) for f in fs)
     manifest = {'features': features.split(','), 'profile': 'gpu-check', 'commit': commit,
                 'uncommitted_changes': dirty == 'true', 'rustc': rustc,
                 'built': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),

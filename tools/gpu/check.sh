@@ -126,12 +126,25 @@ meta started "$(date -u +%Y-%m-%dT%H:%M:%SZ)"
 if python3 -c 'import ctypes; ctypes.CDLL("libvulkan.so.1")' 2>/dev/null; then
     meta vulkan_loader system
 elif [[ -n $bundle && -f $bundle/libvulkan.so.1 ]]; then
-    mkdir "$work/lib"
+    mkdir -p "$work/lib"
     cp "$bundle/libvulkan.so.1" "$work/lib/"
     export LD_LIBRARY_PATH="$work/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
     meta vulkan_loader "bundled (the system has no libvulkan.so.1)"
 else
     meta vulkan_loader "none: no libvulkan.so.1 here or in the bundle"
+fi
+# The other libraries the binary links beyond glibc and libstdc++ (a cuda build's LLVM needs
+# libz and libzstd): the system's where it has them, else the bundle's copies in libs/.
+if [[ -n $bundle && -d $bundle/libs ]]; then
+    for lib in "$bundle"/libs/*; do
+        name=$(basename "$lib")
+        if ! python3 -c 'import ctypes, sys; ctypes.CDLL(sys.argv[1])' "$name" 2>/dev/null; then
+            mkdir -p "$work/lib"
+            cp "$lib" "$work/lib/"
+            export LD_LIBRARY_PATH="$work/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+            meta "library_$name" "bundled (the system has none)"
+        fi
+    done
 fi
 # Mesa and the NVIDIA Vulkan driver complain on stderr without a runtime directory (burn.md §7).
 if [[ ! -d ${XDG_RUNTIME_DIR:-} ]]; then
