@@ -10,6 +10,8 @@ use hra_nets::{InputLayout, obs_to_tensor};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
+mod support;
+
 fn wgpu() -> Device {
     Device::wgpu(DeviceKind::DefaultDevice)
 }
@@ -100,13 +102,7 @@ fn actions_drawn_on_wgpu_are_the_host_draws() {
 /// values as the CPU's one batch, none lost or shifted — 7 observations in batches of 3.
 #[test]
 fn values_in_fixed_batches_on_wgpu_are_the_cpu_values() {
-    let net = hra_nets::NetConfig {
-        arch: hra_nets::Arch::Impala,
-        channels: vec![4, 4, 4],
-        hidden: 16,
-        obs_scale: 1.0 / 255.0,
-        ..hra_nets::NetConfig::default()
-    };
+    let net = support::tiny_impala_net();
     let (batch, hwc, heads) = (7, [8, 8, 3], 2);
     let obs: Vec<u8> = (0..batch * 192).map(|i| (i * 13 % 251) as u8).collect();
     let values = |device: &Device| {

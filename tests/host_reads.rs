@@ -11,6 +11,8 @@ use burn::prelude::*;
 use hra_envs::{ObsMode, VecEnv, VecEnvConfig};
 use hra_ppo::{PpoConfig, Trainer, TrainerConfig};
 
+mod support;
+
 /// The default run shrunk to 4 envs × 16 steps on `device` (the MiniGrid CNN on the symbolic
 /// view), and the minibatch steps an update makes.
 fn tiny_trainer(device: Device) -> (Trainer, u64) {
@@ -21,13 +23,7 @@ fn tiny_trainer(device: Device) -> (Trainer, u64) {
 /// view: the net whose observations have one row per transition, so a GPU selects its
 /// minibatches on the device.
 fn tiny_impala_trainer(device: Device) -> (Trainer, u64) {
-    let net = hra_nets::NetConfig {
-        arch: hra_nets::Arch::Impala,
-        channels: vec![4, 4, 4],
-        hidden: 16,
-        obs_scale: 1.0 / 255.0,
-        ..hra_nets::NetConfig::default()
-    };
+    let net = support::tiny_impala_net();
     trainer_of(device, net, ObsMode::Rgb)
 }
 

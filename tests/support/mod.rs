@@ -88,3 +88,16 @@ pub fn strip_fingerprint(path: &Path) {
     v1.extend_from_slice(&crc.to_le_bytes());
     std::fs::write(path, v1).expect("write");
 }
+
+/// A small IMPALA net (channels 4-4-4, hidden 16, observations scaled by 1/255): the net whose
+/// observations have one row per transition, so a GPU takes its device paths, at a size the
+/// tests train in seconds.
+pub fn tiny_impala_net() -> hra_nets::NetConfig {
+    hra_nets::NetConfig {
+        arch: hra_nets::Arch::Impala,
+        channels: vec![4, 4, 4],
+        hidden: 16,
+        obs_scale: 1.0 / 255.0,
+        ..hra_nets::NetConfig::default()
+    }
+}
