@@ -1,0 +1,161 @@
+"""``hra_envs.make_vec``: hra-envs' ``VecEnv`` as a ``gymnasium.vector.VectorEnv``.
+
+Rust steps the envs (in parallel on its own threads once that pays, with the GIL released)
+straight into NumPy arrays this class owns: the observations of all envs are one uint8 batch
+``[N, H, W, C]`` written in place, never copied per env.
+
+Auto-reset is Gymnasium's ``AutoresetMode.SAME_STEP``, because that is what hra's ``VecEnv``
+does: an env whose episode ends in ``step`` is reset in that same call, the returned
+observation is the new episode's first one, and the episode's true last observation is in
+``infos["final_obs"][n]`` (where ``infos["_final_obs"][n]`` is set), as Gymnasium's own
+``SyncVectorEnv(autoreset_mode=SAME_STEP)`` reports it. No transition is wasted or fake.
+"""
+
+import numbers
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from . import _native
+
+
+def _count(field, value, minimum):
+    """``value`` as a Python int ≥ ``minimum``, else a ValueError naming ``field``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{field}: expected an integer, got {value!r}")
+    if value < minimum:
+        raise ValueError(f"{field}: must be at least {minimum}, got {value}")
+    if value >= 2**64:
+        raise ValueError(f"{field}: must be below 2^64, got {value}")
+    return int(value)
+
+
+def _name(field, value):
+    if not isinstance(value, str):
+        raise ValueError(f"{field}: expected a string, got {value!r}")
+    return value
+
+
+class HraVectorEnv(VectorEnv):
+    """N envs of one hra env id; build it with :func:`make_vec`.
+
+    ``reset(seed=S)`` rebuilds the envs as ``make_vec(..., seed=S)`` would (the same levels in
+    every env); ``reset()`` starts the next level of each env's level stream. With
+    ``copy=False``, ``reset`` and ``step`` return the batch Rust writes into, which the next
+    call overwrites (copy it to keep it); with ``copy=True`` (the default, as Gymnasium's
+    vector envs) they return one copy of the whole batch.
+    """
+
+    def __init__(self, env_id, num_envs, *, seed=0, num_levels=0, level_start=0, split="train",
+                 distribution_mode=None, obs="rgb", art="hra", threads=0, copy=True):
+        self._options = dict(
+            env_id=_name("env_id", env_id),
+            num_envs=_count("num_envs", num_envs, 1),
+            num_levels=_count("num_levels", num_levels, 0),
+            level_start=_count("level_start", level_start, 0),
+            split=_name("split", split),
+            distribution_mode=None if distribution_mode is None else _name("distribution_mode", distribution_mode),
+            obs=_name("obs", obs),
+            art=_name("art", art),
+            threads=_count("threads", threads, 0),
+        )
+        self._copy = bool(copy)
+        self._native = self._build(_count("seed", seed, 0))
+        self.num_envs = self._options["num_envs"]
+        shape = self._native.obs_shape
+        self.single_observation_space = gym.spaces.Box(0, 255, shape=shape, dtype=np.uint8)
+        self.single_action_space = gym.spaces.Discrete(self._native.num_actions)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+        self.render_mode = None
+        self.spec = None
+        n = self.num_envs
+        self._obs = np.zeros((n, *shape), dtype=np.uint8)
+        self._final_obs = np.zeros((n, *shape), dtype=np.uint8)
+        self._rewards = np.zeros(n, dtype=np.float32)
+        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._truncated = np.zeros(n, dtype=np.bool_)
+        self._native.observe(self._obs)
+
+    def _build(self, seed):
+        self._seed = seed
+        return _native.NativeVecEnv(seed=seed, **self._options)
+
+    @property
+    def env_id(self):
+        """The registered id the envs play (``distribution_mode`` folded in)."""
+        return self._native.env_id
+
+    @property
+    def max_episode_steps(self):
+        """Step limit after which an episode is truncated."""
+        return self._native.max_episode_steps
+
+    def levels(self):
+        """The level (reset seed) each env is playing, as ``uint64`` ``[N]``."""
+        return np.asarray(self._native.levels(), dtype=np.uint64)
+
+    def _out(self, array):
+        return array.copy() if self._copy else array
+
+    def reset(self, *, seed=None, options=None):
+        """New episodes in every env; ``seed`` (an int) restarts every level stream from it."""
+        if options:
+            raise ValueError(f"options: hra envs take no reset options, got {options!r}")
+        if seed is None:
+            self._native.reset(self._obs)
+        else:
+            self._native = self._build(_count("seed", seed, 0))
+            self._native.observe(self._obs)
+        return self._out(self._obs), {}
+
+    def step(self, actions):
+        """Steps env ``n`` with ``actions[n]``; finished envs reset in this same step."""
+        actions = np.asarray(actions)
+        if actions.shape != (self.num_envs,):
+            raise ValueError(f"actions: expected shape ({self.num_envs},), got {actions.shape}")
+        if actions.dtype.kind not in "iu":
+            raise ValueError(f"actions: expected integers, got dtype {actions.dtype}")
+        actions = np.ascontiguousarray(actions, dtype=np.int64)
+        self._native.step(actions, self._obs, self._rewards, self._terminated, self._truncated,
+                          self._final_obs)
+        infos = {}
+        finished = self._terminated | self._truncated
+        if finished.any():
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for n in np.flatnonzero(finished):
+                final_obs[n] = self._final_obs[n].copy()
+            infos["final_obs"] = final_obs
+            infos["_final_obs"] = finished
+        return (self._out(self._obs), self._rewards.copy(), self._terminated.copy(),
+                self._truncated.copy(), infos)
+
+    def close_extras(self, **kwargs):
+        self._native = None
+
+
+def make_vec(env_id, num_envs, seed=0, num_levels=0, level_start=0, distribution_mode=None,
+             obs="rgb", art="hra", *, split="train", threads=0, copy=True):
+    """``num_envs`` envs of ``env_id`` as a ``gymnasium.vector.VectorEnv`` (same-step autoreset).
+
+    - ``seed``: the run seed; env ``n`` plays the levels hra's ``LevelSampler`` streams for
+      ``(seed, n)``, so the same seed gives the same levels and observations as in Rust.
+    - ``num_levels``, ``level_start``, ``split``: the level set, Procgen's convention:
+      ``split="train"`` plays ``level_start .. level_start + num_levels`` (0 = unbounded),
+      ``split="test"`` only levels that train set never holds (the held-out protocol).
+    - ``distribution_mode``: Procgen only, ``"easy"`` or ``"hard"`` (folded into the id as hra's
+      configs do: ``procgen-coinrun-v0`` with ``"hard"`` plays ``procgen-coinrun-hard-v0``);
+      ``None`` plays the id as named.
+    - ``obs``: ``"rgb"`` or ``"symbolic"`` (MiniGrid's ``[7, 7, 3]`` image encoding).
+    - ``art``: Procgen's pictures, ``"hra"`` (hra's own, no assets) or ``"procgen"`` (procgen
+      0.10.7's own, which must be imported first).
+    - ``threads``: Rust threads stepping the envs (0: one per core; 1: the calling thread).
+    - ``copy``: return copies of the observation batch (True) or the batch Rust writes into.
+    """
+    return HraVectorEnv(env_id, num_envs, seed=seed, num_levels=num_levels,
+                        level_start=level_start, split=split,
+                        distribution_mode=distribution_mode, obs=obs, art=art,
+                        threads=threads, copy=copy)
