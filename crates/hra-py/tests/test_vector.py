@@ -219,6 +219,10 @@ def test_procgen_art_without_imported_assets_names_import_assets(tmp_path):
     assert "hra_envs.import_assets()" in result.stdout
 
 
+# Gymnasium's vector wrappers read metadata["autoreset_mode"] from 1.2 on (Python >= 3.10);
+# 1.1's RecordEpisodeStatistics assumes NEXT_STEP and drops the step after each episode's end.
+@pytest.mark.skipif(tuple(int(p) for p in gym.__version__.split(".")[:2]) < (1, 2),
+                    reason="Gymnasium < 1.2's vector wrappers assume NEXT_STEP autoreset")
 def test_gymnasium_same_step_wrappers_and_passive_checks_accept_it():
     """Gymnasium's RecordEpisodeStatistics, told SAME_STEP by the metadata, counts the episodes
     the flags delimit; every observation passes Gymnasium's passive observation check."""
