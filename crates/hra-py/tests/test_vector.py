@@ -36,7 +36,7 @@ def test_registered_ids_cover_every_family():
     ("Crafter-v1", "rgb", (64, 64, 3), 17),
 ])
 def test_spaces_and_dtypes(env_id, obs, shape, actions):
-    venv = hra_envs.make_vec(env_id, 3, obs=obs)
+    venv = hra_envs.make_vec(env_id, 3, obs=obs, art="hra")
     assert isinstance(venv, gym.vector.VectorEnv)
     assert venv.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
     assert venv.single_observation_space == gym.spaces.Box(0, 255, shape, np.uint8)
@@ -54,12 +54,13 @@ def test_spaces_and_dtypes(env_id, obs, shape, actions):
 
 @pytest.mark.parametrize("env_id, obs", [(MINIGRID, "symbolic"), (MINIGRID, "rgb"), (PROCGEN, "rgb")])
 def test_same_seed_same_batches(env_id, obs):
-    first = rollout(hra_envs.make_vec(env_id, 8, seed=5, obs=obs), 300, action_seed=3)
-    second = rollout(hra_envs.make_vec(env_id, 8, seed=5, obs=obs, threads=1), 300, action_seed=3)
+    first = rollout(hra_envs.make_vec(env_id, 8, seed=5, obs=obs, art="hra"), 300, action_seed=3)
+    second = rollout(hra_envs.make_vec(env_id, 8, seed=5, obs=obs, art="hra", threads=1), 300,
+                     action_seed=3)
     assert len(first) == len(second)
     for a, b in zip(first, second):
         np.testing.assert_array_equal(a, b)
-    other = rollout(hra_envs.make_vec(env_id, 8, seed=6, obs=obs), 300, action_seed=3)
+    other = rollout(hra_envs.make_vec(env_id, 8, seed=6, obs=obs, art="hra"), 300, action_seed=3)
     assert not np.array_equal(first[0], other[0])
 
 
@@ -146,9 +147,10 @@ def test_test_split_never_plays_a_train_level():
 
 
 def test_distribution_mode_folds_into_the_procgen_id():
-    assert hra_envs.make_vec(PROCGEN, 1, distribution_mode="hard").env_id == "procgen-coinrun-hard-v0"
-    assert hra_envs.make_vec(PROCGEN, 1, distribution_mode="easy").env_id == PROCGEN
-    assert hra_envs.make_vec(PROCGEN, 1).env_id == PROCGEN
+    hard = hra_envs.make_vec(PROCGEN, 1, distribution_mode="hard", art="hra")
+    assert hard.env_id == "procgen-coinrun-hard-v0"
+    assert hra_envs.make_vec(PROCGEN, 1, distribution_mode="easy", art="hra").env_id == PROCGEN
+    assert hra_envs.make_vec(PROCGEN, 1, art="hra").env_id == PROCGEN
 
 
 @pytest.mark.parametrize("kwargs, field", [
@@ -207,16 +209,22 @@ def test_procgen_art_without_imported_assets_names_import_assets(tmp_path):
 
     script = (
         "import hra_envs\n"
-        "try:\n"
-        "    hra_envs.make_vec('procgen-coinrun-v0', 2, art='procgen')\n"
-        "except ValueError as error:\n"
-        "    print(error)\n"
+        "for art in ({}, {'art': 'procgen'}):\n"
+        "    try:\n"
+        "        hra_envs.make_vec('procgen-coinrun-v0', 2, **art)\n"
+        "    except ValueError as error:\n"
+        "        print(error)\n"
+        "print(hra_envs.make_vec('MiniGrid-MultiRoom-N2-S4-v0', 2).single_observation_space.shape)\n"
     )
     env = dict(os.environ, HRA_CACHE_DIR=str(tmp_path))
     result = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True,
                             check=True)
-    assert result.stdout.startswith("art: "), result.stdout + result.stderr
-    assert "hra_envs.import_assets()" in result.stdout
+    # The default art of a Procgen id is procgen's, as explicit art="procgen"; other envs need none.
+    lines = result.stdout.splitlines()
+    assert len(lines) == 3, result.stdout + result.stderr
+    for line in lines[:2]:
+        assert line.startswith("art: ") and "hra_envs.import_assets()" in line, line
+    assert lines[2] == "(56, 56, 3)", lines[2]
 
 
 # Gymnasium's vector wrappers read metadata["autoreset_mode"] from 1.2 on (Python >= 3.10);

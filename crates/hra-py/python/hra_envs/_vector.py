@@ -49,7 +49,7 @@ class HraVectorEnv(VectorEnv):
     """
 
     def __init__(self, env_id, num_envs, *, seed=0, num_levels=0, level_start=0, split="train",
-                 distribution_mode=None, obs="rgb", art="hra", threads=0, copy=True):
+                 distribution_mode=None, obs="rgb", art=None, threads=0, copy=True):
         self._options = dict(
             env_id=_name("env_id", env_id),
             num_envs=_count("num_envs", num_envs, 1),
@@ -58,7 +58,7 @@ class HraVectorEnv(VectorEnv):
             split=_name("split", split),
             distribution_mode=None if distribution_mode is None else _name("distribution_mode", distribution_mode),
             obs=_name("obs", obs),
-            art=_name("art", art),
+            art=_default_art(env_id) if art is None else _name("art", art),
             threads=_count("threads", threads, 0),
         )
         self._copy = bool(copy)
@@ -137,8 +137,14 @@ class HraVectorEnv(VectorEnv):
         self._native = None
 
 
+def _default_art(env_id):
+    """``art=None``: procgen's pictures for a Procgen id (as hra's Procgen configs default to),
+    hra's for the other envs, which have no choice of pictures."""
+    return "procgen" if isinstance(env_id, str) and env_id.startswith("procgen-") else "hra"
+
+
 def make_vec(env_id, num_envs, seed=0, num_levels=0, level_start=0, distribution_mode=None,
-             obs="rgb", art="hra", *, split="train", threads=0, copy=True):
+             obs="rgb", art=None, *, split="train", threads=0, copy=True):
     """``num_envs`` envs of ``env_id`` as a ``gymnasium.vector.VectorEnv`` (same-step autoreset).
 
     - ``seed``: the run seed; env ``n`` plays the levels hra's ``LevelSampler`` streams for
@@ -150,8 +156,9 @@ def make_vec(env_id, num_envs, seed=0, num_levels=0, level_start=0, distribution
       configs do: ``procgen-coinrun-v0`` with ``"hard"`` plays ``procgen-coinrun-hard-v0``);
       ``None`` plays the id as named.
     - ``obs``: ``"rgb"`` or ``"symbolic"`` (MiniGrid's ``[7, 7, 3]`` image encoding).
-    - ``art``: Procgen's pictures, ``"hra"`` (hra's own, no assets) or ``"procgen"`` (procgen
-      0.10.7's own, which must be imported first).
+    - ``art``: Procgen's pictures, ``"procgen"`` (procgen 0.10.7's own, the default for Procgen
+      ids: import them once with ``hra_envs.import_assets()``) or ``"hra"`` (hra's own, no
+      assets); ``None`` means ``"procgen"`` for a Procgen id and nothing for the other envs.
     - ``threads``: Rust threads stepping the envs (0: one per core; 1: the calling thread).
     - ``copy``: return copies of the observation batch (True) or the batch Rust writes into.
     """
