@@ -128,30 +128,23 @@ impl EnvConfig {
     /// An [`InputError`] when `distribution_mode` is set for another environment, names no mode,
     /// or contradicts the id.
     pub fn registered_id(&self) -> Result<String> {
-        use hra_envs::procgen;
+        use hra_envs::procgen::{ModeError, id_in_mode};
         let Some(mode) = &self.distribution_mode else {
             return Ok(self.id.clone());
         };
-        let Some((game, id_mode)) = procgen::parse_env_id(&self.id) else {
-            if let Err(e) = hra_envs::spec(&self.id, self.obs) {
-                return Err(InputError::new(format!("env.id: {e}")));
-            }
-            return Err(InputError::new(format!(
-                "env.distribution_mode: only procgen environments have one, not {}; remove the field",
-                self.id
-            )));
-        };
-        let mode = procgen::DistributionMode::parse_for(game, mode)
-            .map_err(|e| InputError::new(format!("env.distribution_mode: {e}")))?;
-        if id_mode != procgen::DistributionMode::Easy && id_mode != mode {
-            return Err(InputError::new(format!(
-                "env.distribution_mode: \"{}\" contradicts env.id {}; set env.id = \"{}\"",
-                mode.name(),
-                self.id,
-                procgen::env_id(game, procgen::DistributionMode::Easy)
-            )));
-        }
-        Ok(procgen::env_id(game, mode).to_string())
+        id_in_mode(&self.id, mode, self.obs)
+            .map(str::to_string)
+            .map_err(|e| match e {
+                ModeError::UnknownId(e) => InputError::new(format!("env.id: {e}")),
+                ModeError::NotProcgen(id) => InputError::new(format!(
+                    "env.distribution_mode: only procgen environments have one, not {id}; remove the field"
+                )),
+                ModeError::BadMode(e) => InputError::new(format!("env.distribution_mode: {e}")),
+                ModeError::Contradicts { mode, id, easy_id } => InputError::new(format!(
+                    "env.distribution_mode: \"{}\" contradicts env.id {id}; set env.id = \"{easy_id}\"",
+                    mode.name()
+                )),
+            })
     }
 }
 

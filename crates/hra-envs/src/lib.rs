@@ -477,21 +477,32 @@ impl Art {
 pub fn make_with(id: &str, obs: ObsMode, art: Art) -> Result<Box<dyn Env>, EnvError> {
     match art {
         Art::Hra => make(id, obs),
-        Art::Procgen => {
-            if procgen::parse_env_id(id).is_none() {
-                return Err(if id.starts_with("procgen-") {
-                    unknown_env(id)
-                } else {
-                    EnvError::ArtNotForEnv(id.to_string())
-                });
-            }
-            let assets = procgen::assets::ProcgenAssets::shared()
-                .map_err(|e| EnvError::Assets(e.to_string()))?;
-            Ok(Box::new(
-                procgen::ProcgenEnv::from_id(id, obs)?.with_procgen_art(assets),
-            ))
-        }
+        Art::Procgen => Ok(Box::new(make_procgen(id, obs, art)?)),
     }
+}
+
+/// The Procgen env registered under `id` drawing `art`, as its concrete type (for callers that
+/// read its game state, such as the Python package's `state()`); [`make_with`] boxes it.
+///
+/// # Errors
+/// As [`make_with`]: an unknown id, [`EnvError::ArtNotForEnv`] for another family's id,
+/// [`EnvError::Assets`] when `Art::Procgen`'s assets are not imported.
+pub fn make_procgen(id: &str, obs: ObsMode, art: Art) -> Result<procgen::ProcgenEnv, EnvError> {
+    if procgen::parse_env_id(id).is_none() {
+        return Err(if id.starts_with("procgen-") {
+            unknown_env(id)
+        } else {
+            EnvError::ArtNotForEnv(id.to_string())
+        });
+    }
+    let env = procgen::ProcgenEnv::from_id(id, obs)?;
+    Ok(match art {
+        Art::Hra => env,
+        Art::Procgen => env.with_procgen_art(
+            procgen::assets::ProcgenAssets::shared()
+                .map_err(|e| EnvError::Assets(e.to_string()))?,
+        ),
+    })
 }
 
 /// Creates the environment registered under `id`, observing in `obs` mode.

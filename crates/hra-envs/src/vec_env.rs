@@ -461,6 +461,70 @@ impl VecEnv {
         Ok(())
     }
 
+    /// Steps only the envs `env_ids` (distinct, any order), env `env_ids[k]` with `actions[k]`,
+    /// into buffers of `env_ids.len()` rows (row `k` for env `env_ids[k]`), auto-resetting as
+    /// [`step`](Self::step) does; the other envs wait. For asynchronous callers that step
+    /// whichever envs are ready (EnvPool's `send`/`recv`). Runs on the calling thread.
+    ///
+    /// # Errors
+    /// [`EnvError::InvalidConfig`] for an env id out of range or given twice, an action out of
+    /// range, or buffers of another length (checked before any env moves); a level generator's
+    /// error.
+    pub fn step_envs(
+        &mut self,
+        env_ids: &[usize],
+        actions: &[usize],
+        out: StepOut<'_>,
+    ) -> Result<(), EnvError> {
+        let (k, len, n) = (env_ids.len(), self.obs_len(), self.slots.len());
+        let bad = |m: String| Err(EnvError::InvalidConfig(m));
+        if actions.len() != k {
+            return bad(format!("{} actions for {k} env ids", actions.len()));
+        }
+        for (what, got, want) in [
+            ("obs", out.obs.len(), k * len),
+            ("final_obs", out.final_obs.len(), k * len),
+            ("rewards", out.rewards.len(), k),
+            ("terminated", out.terminated.len(), k),
+            ("truncated", out.truncated.len(), k),
+        ] {
+            if got != want {
+                return bad(format!("{what} has {got} elements, expected {want}"));
+            }
+        }
+        if let Some(&a) = actions.iter().find(|&&a| a >= self.spec.num_actions) {
+            return bad(format!(
+                "action {a} is out of range (the env has {})",
+                self.spec.num_actions
+            ));
+        }
+        let mut slots: Vec<Option<&mut Slot>> = self.slots.iter_mut().map(Some).collect();
+        let mut chosen = Vec::with_capacity(k);
+        for &id in env_ids {
+            match slots.get_mut(id).map(Option::take) {
+                Some(Some(slot)) => chosen.push(slot),
+                Some(None) => return bad(format!("env id {id} is given twice")),
+                None => return bad(format!("env id {id} is out of range (0..{n})")),
+            }
+        }
+        step_chunk(
+            &mut chosen,
+            actions,
+            out.obs,
+            out.final_obs,
+            out.rewards,
+            out.terminated,
+            out.truncated,
+            len,
+        )?;
+        for &id in env_ids {
+            if let Some(stats) = self.slots[id].finished.take() {
+                self.episodes.push(stats);
+            }
+        }
+        Ok(())
+    }
+
     /// Whether the next [`step`](Self::step) will run on the pool.
     pub fn steps_in_parallel(&self) -> bool {
         self.pool.is_some()
@@ -566,8 +630,8 @@ impl VecEnv {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn step_chunk(
-    slots: &mut [Slot],
+fn step_chunk<S: std::borrow::BorrowMut<Slot>>(
+    slots: &mut [S],
     actions: &[usize],
     obs: &mut [u8],
     final_obs: &mut [u8],
@@ -577,6 +641,7 @@ fn step_chunk(
     len: usize,
 ) -> Result<(), EnvError> {
     for (i, slot) in slots.iter_mut().enumerate() {
+        let slot = slot.borrow_mut();
         let step = slot.env.step(actions[i]);
         slot.episode_return += step.reward;
         slot.length += 1;

@@ -258,3 +258,84 @@ fn spec_without_an_env_is_the_spec_of_the_env() {
         "{err}"
     );
 }
+
+/// `step_envs` on a subset, in any order, moves exactly those envs as `step` would: a full step
+/// split into two permuted halves gives the same rows, flags and episodes as one `step`.
+#[test]
+fn stepping_some_envs_in_any_order_is_stepping_them_in_a_full_step() {
+    let id = "MiniGrid-MultiRoom-N2-S4-v0";
+    let n = 5;
+    let mut whole = VecEnv::new(&config(id, ObsMode::Symbolic, n, 1)).unwrap();
+    let mut parts = VecEnv::new(&config(id, ObsMode::Symbolic, n, 1)).unwrap();
+    let mut full = StepBuffers::new(&whole);
+    let len = whole.obs_len();
+    let mut rng = SplitMix64::new(9);
+    let (mut finished_whole, mut finished_parts) = (0, 0);
+    for t in 0..400 {
+        let actions: Vec<usize> = (0..n).map(|_| rng.below(7) as usize).collect();
+        full.step(&mut whole, &actions);
+        let order: [&[usize]; 2] = if t % 2 == 0 {
+            [&[3, 0], &[4, 1, 2]]
+        } else {
+            [&[1], &[2, 4, 0, 3]]
+        };
+        for ids in order {
+            let k = ids.len();
+            let (mut obs, mut fin) = (vec![0; k * len], vec![0; k * len]);
+            let (mut rew, mut te, mut tr) = (vec![0.0; k], vec![false; k], vec![false; k]);
+            let acts: Vec<usize> = ids.iter().map(|&i| actions[i]).collect();
+            let out = hra_envs::StepOut {
+                obs: &mut obs,
+                rewards: &mut rew,
+                terminated: &mut te,
+                truncated: &mut tr,
+                final_obs: &mut fin,
+            };
+            parts.step_envs(ids, &acts, out).unwrap();
+            for (row, &i) in ids.iter().enumerate() {
+                let rows = |b: &[u8], r: usize| b[r * len..(r + 1) * len].to_vec();
+                assert_eq!(rows(&obs, row), rows(&full.obs, i), "step {t} env {i}");
+                assert_eq!(rew[row], full.rewards[i]);
+                assert_eq!((te[row], tr[row]), (full.terminated[i], full.truncated[i]));
+                if te[row] || tr[row] {
+                    assert_eq!(rows(&fin, row), rows(&full.final_obs, i));
+                }
+            }
+        }
+        finished_whole += whole.drain_episodes().count();
+        finished_parts += parts.drain_episodes().count();
+        assert_eq!(finished_whole, finished_parts);
+    }
+    assert!(finished_whole > 5, "the episodes end ({finished_whole})");
+}
+
+#[test]
+fn step_envs_refuses_bad_ids_actions_and_buffers_before_moving() {
+    let mut v = VecEnv::new(&config(
+        "MiniGrid-MultiRoom-N2-S4-v0",
+        ObsMode::Symbolic,
+        3,
+        1,
+    ))
+    .unwrap();
+    let len = v.obs_len();
+    let before = v.state();
+    let mut try_step = |ids: &[usize], acts: &[usize], rows: usize| {
+        let (mut obs, mut fin) = (vec![0; rows * len], vec![0; rows * len]);
+        let (mut rew, mut te, mut tr) = (vec![0.0; rows], vec![false; rows], vec![false; rows]);
+        let out = hra_envs::StepOut {
+            obs: &mut obs,
+            rewards: &mut rew,
+            terminated: &mut te,
+            truncated: &mut tr,
+            final_obs: &mut fin,
+        };
+        v.step_envs(ids, acts, out).unwrap_err().to_string()
+    };
+    assert!(try_step(&[0, 3], &[1, 1], 2).contains("env id 3 is out of range (0..3)"));
+    assert!(try_step(&[1, 1], &[1, 1], 2).contains("env id 1 is given twice"));
+    assert!(try_step(&[0], &[7], 1).contains("action 7 is out of range"));
+    assert!(try_step(&[0, 1], &[1], 2).contains("1 actions for 2 env ids"));
+    assert!(try_step(&[0, 1], &[1, 1], 1).contains("obs has"));
+    assert_eq!(v.state(), before, "no env moved");
+}

@@ -1,24 +1,35 @@
 //! `hra_envs._native`: the Rust half of the Python package `hra_envs` (issue 27).
 //!
-//! Two things, each a thin layer over its owner:
+//! Each part a thin layer over its owner:
 //! - [`compute_advantages`]: `hra_core::cases`, the JSON case schema of `hra advantages`, so
 //!   Python gets the same math and the same one-line errors;
 //! - [`NativeVecEnv`]: hra-envs' [`VecEnv`], stepping into NumPy arrays the Python side owns
-//!   (`python/hra_envs/_vector.py` wraps it as a `gymnasium.vector.VectorEnv`).
+//!   (`python/hra_envs/_vector.py` wraps it as a `gymnasium.vector.VectorEnv`);
+//! - `single`: one env as `hra_envs.make` builds it (`_single.py` wraps it as a
+//!   `gymnasium.Env`) and procgen's own game for replaying the recorded traces, both with
+//!   procgen's `state()`.
 //!
 //! Every bad argument is a `ValueError` whose message starts with the argument's name; nothing
 //! here panics on user input (the buffers' shapes are checked before [`VecEnv::step`], which
 //! panics on wrong lengths and out-of-range actions).
 
-use std::sync::Mutex;
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 
-use hra_envs::procgen::{self, DistributionMode};
+use hra_envs::minigrid;
+use hra_envs::procgen::{self, ModeError};
 use hra_envs::{
     Art, EnvError, EnvSpec, LevelSampler, LevelSplit, ObsMode, StepOut, VecEnv, VecEnvConfig,
 };
-use numpy::{PyReadonlyArray1, PyReadwriteArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadwriteArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+
+mod single;
 
 /// Computes one case (or a `{"cases": [...]}` batch) given as JSON text in the schema of
 /// `hra advantages` and returns the output JSON that command prints.
@@ -33,45 +44,68 @@ fn compute_advantages(py: Python<'_>, case_json: &str) -> PyResult<String> {
 }
 
 /// A `ValueError` saying what is wrong with argument `field`.
-fn field_error(field: &str, problem: impl std::fmt::Display) -> PyErr {
+pub(crate) fn field_error(field: &str, problem: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(format!("{field}: {problem}"))
 }
 
-/// The registered id `env_id` names with `distribution_mode` folded in, as hra's config does
-/// for `env.distribution_mode`: procgen's `hard` turns `procgen-<game>-v0` into
-/// `procgen-<game>-hard-v0`; `None` keeps the id as it is. (The same rule as the binary's
-/// `EnvConfig::registered_id`, which lives in the hra crate this one must not depend on.)
-fn registered_id(env_id: &str, distribution_mode: Option<&str>) -> PyResult<String> {
+/// The registered id `env_id` names with `distribution_mode` folded in, by hra-envs'
+/// [`procgen::id_in_mode`] (the rule behind `env.distribution_mode` in hra's configs); `None`
+/// keeps the id as it is.
+pub(crate) fn registered_id(
+    env_id: &str,
+    distribution_mode: Option<&str>,
+    obs: ObsMode,
+) -> PyResult<String> {
     let Some(mode) = distribution_mode else {
         return Ok(env_id.to_owned());
     };
-    let Some((game, id_mode)) = procgen::parse_env_id(env_id) else {
-        // An unknown id is the error to report first.
-        hra_envs::spec(env_id, ObsMode::Rgb)
-            .or_else(|_| hra_envs::spec(env_id, ObsMode::Symbolic))
-            .map_err(|e| field_error("env_id", e))?;
-        return Err(field_error(
-            "distribution_mode",
-            format!("only procgen environments have one, not {env_id}; leave it out (None)"),
-        ));
-    };
-    let mode =
-        DistributionMode::parse_for(game, mode).map_err(|e| field_error("distribution_mode", e))?;
-    if id_mode != DistributionMode::Easy && id_mode != mode {
-        return Err(field_error(
-            "distribution_mode",
-            format!(
-                "\"{}\" contradicts env_id {env_id}; use env_id \"{}\"",
-                mode.name(),
-                procgen::env_id(game, DistributionMode::Easy)
+    procgen::id_in_mode(env_id, mode, obs)
+        .map(str::to_owned)
+        .map_err(|e| match e {
+            ModeError::UnknownId(e) => field_error("env_id", e),
+            ModeError::NotProcgen(id) => field_error(
+                "distribution_mode",
+                format!("only procgen environments have one, not {id}; leave it out (None)"),
             ),
-        ));
-    }
-    Ok(procgen::env_id(game, mode).to_owned())
+            ModeError::BadMode(e) => field_error("distribution_mode", e),
+            ModeError::Contradicts { mode, id, easy_id } => field_error(
+                "distribution_mode",
+                format!(
+                    "\"{}\" contradicts env_id {id}; use env_id \"{easy_id}\"",
+                    mode.name()
+                ),
+            ),
+        })
+}
+
+/// hra's level set for `split` (`"train"`/`"test"`), errors naming the argument at fault.
+pub(crate) fn level_sampler(
+    level_start: u64,
+    num_levels: u64,
+    split: &str,
+) -> PyResult<LevelSampler> {
+    let split = match split {
+        "train" => LevelSplit::Train,
+        "test" => LevelSplit::Test,
+        other => {
+            return Err(field_error(
+                "split",
+                format!("unknown split `{other}`; use \"train\" or \"test\""),
+            ));
+        }
+    };
+    LevelSampler::new(level_start, num_levels, split).map_err(|e| {
+        let field = if level_start >= hra_envs::levels::TEST_BASE {
+            "level_start"
+        } else {
+            "num_levels"
+        };
+        field_error(field, e)
+    })
 }
 
 /// The `ValueError` for an [`EnvError`] of building the envs, named by the argument at fault.
-fn build_error(error: EnvError) -> PyErr {
+pub(crate) fn build_error(error: EnvError) -> PyErr {
     match error {
         EnvError::UnknownEnv { .. } | EnvError::UnknownProcgenEnv { .. } => {
             field_error("env_id", error)
@@ -98,9 +132,13 @@ fn build_error(error: EnvError) -> PyErr {
 struct NativeVecEnv {
     /// The envs. A Python object must be shareable between threads and an env is only `Send`;
     /// `step` and `reset` take `&mut self` and so reach it without locking (`get_mut`).
-    venv: Mutex<VecEnv>,
+    venv: Arc<Mutex<VecEnv>>,
+    /// Steps handed to a worker thread by `send`, oldest first, until `recv` collects them.
+    pending: VecDeque<Pending>,
     /// The envs' spec (read without the lock).
     spec: EnvSpec,
+    /// Observations go to Python in MiniGrid's `image` layout ([`python_layout`]).
+    image_layout: bool,
     /// Actions of the current step, reused (no allocation per step).
     actions: Vec<usize>,
 }
@@ -130,25 +168,8 @@ impl NativeVecEnv {
         }
         let obs_mode = ObsMode::parse(obs).map_err(|e| field_error("obs", e))?;
         let art = Art::parse(art).map_err(|e| field_error("art", e))?;
-        let split = match split {
-            "train" => LevelSplit::Train,
-            "test" => LevelSplit::Test,
-            other => {
-                return Err(field_error(
-                    "split",
-                    format!("unknown split `{other}`; use \"train\" or \"test\""),
-                ));
-            }
-        };
-        let levels = LevelSampler::new(level_start, num_levels, split).map_err(|e| {
-            let field = if level_start >= hra_envs::levels::TEST_BASE {
-                "level_start"
-            } else {
-                "num_levels"
-            };
-            field_error(field, e)
-        })?;
-        let env_id = registered_id(env_id, distribution_mode)?;
+        let levels = level_sampler(level_start, num_levels, split)?;
+        let env_id = registered_id(env_id, distribution_mode, obs_mode)?;
         // The spec first: its errors name the id or the mode without building anything.
         hra_envs::spec(&env_id, obs_mode).map_err(build_error)?;
         let config = VecEnvConfig {
@@ -160,7 +181,9 @@ impl NativeVecEnv {
         let venv = py.detach(|| VecEnv::new(&config)).map_err(build_error)?;
         Ok(Self {
             spec: venv.spec().clone(),
-            venv: Mutex::new(venv),
+            image_layout: python_layout(venv.spec(), obs_mode),
+            venv: Arc::new(Mutex::new(venv)),
+            pending: VecDeque::new(),
             actions: vec![0; num_envs],
         })
     }
@@ -200,6 +223,9 @@ impl NativeVecEnv {
     fn observe(&self, mut obs: PyReadwriteArrayDyn<'_, u8>) -> PyResult<()> {
         let obs = contiguous_mut("obs", &mut obs, self.batch_len())?;
         self.lock().observe(obs);
+        if self.image_layout {
+            minigrid::symbolic_to_image_layout(obs);
+        }
         Ok(())
     }
 
@@ -207,9 +233,18 @@ impl NativeVecEnv {
     /// observations into `obs`.
     fn reset(&mut self, py: Python<'_>, mut obs: PyReadwriteArrayDyn<'_, u8>) -> PyResult<()> {
         let obs = contiguous_mut("obs", &mut obs, self.batch_len())?;
-        let venv = self.venv.get_mut().unwrap_or_else(|p| p.into_inner());
-        py.detach(|| venv.reset(obs))
-            .map_err(|e| PyValueError::new_err(e.to_string()))
+        self.refuse_while_pending("reset")?;
+        let mut guard = self.lock();
+        let venv: &mut VecEnv = &mut guard;
+        let image_layout = self.image_layout;
+        py.detach(|| {
+            venv.reset(obs)?;
+            if image_layout {
+                minigrid::symbolic_to_image_layout(obs);
+            }
+            Ok(())
+        })
+        .map_err(|e: EnvError| PyValueError::new_err(e.to_string()))
     }
 
     /// Steps env `n` with `actions[n]`, auto-resetting the envs that finish (their true last
@@ -246,17 +281,131 @@ impl NativeVecEnv {
                     )
                 })?;
         }
-        let out = StepOut {
+        let mut out = StepOut {
             obs: contiguous_mut("obs", &mut obs, n * len)?,
             rewards: contiguous_mut("rewards", &mut rewards, n)?,
             terminated: contiguous_mut("terminated", &mut terminated, n)?,
             truncated: contiguous_mut("truncated", &mut truncated, n)?,
             final_obs: contiguous_mut("final_obs", &mut final_obs, n * len)?,
         };
-        let venv = self.venv.get_mut().unwrap_or_else(|p| p.into_inner());
+        self.refuse_while_pending("step")?;
+        let mut guard = self.lock();
+        let venv: &mut VecEnv = &mut guard;
         let actions = &self.actions;
-        py.detach(|| venv.step(actions, out))
-            .map_err(|e| PyValueError::new_err(e.to_string()))
+        let image_layout = self.image_layout;
+        py.detach(|| {
+            venv.step(actions, out.reborrow())?;
+            if image_layout {
+                out.to_image_layout(len);
+            }
+            Ok(())
+        })
+        .map_err(|e: EnvError| PyValueError::new_err(e.to_string()))
+    }
+
+    /// EnvPool's `send`: hands the step of envs `env_ids` (env `env_ids[k]` takes
+    /// `actions[k]`) to a worker thread and returns at once; [`recv`](Self::recv) collects it.
+    /// An env can be in one send at a time.
+    fn send(&mut self, actions: Vec<i64>, env_ids: Vec<i64>) -> PyResult<()> {
+        let n = self.actions.len();
+        let num_actions = self.spec.num_actions;
+        if actions.len() != env_ids.len() {
+            return Err(field_error(
+                "actions",
+                format!(
+                    "has {} entries for {} env_ids",
+                    actions.len(),
+                    env_ids.len()
+                ),
+            ));
+        }
+        let mut ids = Vec::with_capacity(env_ids.len());
+        for &id in &env_ids {
+            let id = usize::try_from(id)
+                .ok()
+                .filter(|&i| i < n)
+                .ok_or_else(|| field_error("env_ids", format!("{id} is not an env (0..{n})")))?;
+            if ids.contains(&id) || self.pending.iter().any(|p| p.env_ids.contains(&id)) {
+                return Err(field_error(
+                    "env_ids",
+                    format!("env {id} is already being stepped; recv() its result first"),
+                ));
+            }
+            ids.push(id);
+        }
+        let acts = actions
+            .iter()
+            .enumerate()
+            .map(|(k, &a)| {
+                usize::try_from(a)
+                    .ok()
+                    .filter(|&a| a < num_actions)
+                    .ok_or_else(|| {
+                        field_error(
+                            &format!("actions[{k}]"),
+                            format!("{a} is not an action of this env (0..{num_actions})"),
+                        )
+                    })
+            })
+            .collect::<PyResult<Vec<usize>>>()?;
+        let venv = Arc::clone(&self.venv);
+        let len = self.spec.obs_len();
+        let worker_ids = ids.clone();
+        let image_layout = self.image_layout;
+        let handle = std::thread::spawn(move || {
+            let mut batch = Batch::new(worker_ids.len(), len);
+            let mut venv = venv.lock().unwrap_or_else(|p| p.into_inner());
+            venv.step_envs(&worker_ids, &acts, batch.out())?;
+            if image_layout {
+                batch.out().to_image_layout(len);
+            }
+            Ok(batch)
+        });
+        self.pending.push_back(Pending {
+            env_ids: ids,
+            handle,
+        });
+        Ok(())
+    }
+
+    /// EnvPool's `recv`: waits for the oldest [`send`](Self::send) and returns
+    /// `(env_ids, obs, rewards, terminated, truncated, final_obs)`, rows in the order sent.
+    #[allow(clippy::type_complexity)] // the six arrays of one received batch
+    fn recv<'py>(
+        &mut self,
+        py: Python<'py>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<i64>>,
+        Bound<'py, PyArrayDyn<u8>>,
+        Bound<'py, PyArray1<f32>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArray1<bool>>,
+        Bound<'py, PyArrayDyn<u8>>,
+    )> {
+        let Some(pending) = self.pending.pop_front() else {
+            return Err(field_error("recv", "nothing was sent; call send() first"));
+        };
+        let batch = py
+            .detach(|| pending.handle.join())
+            .map_err(|_| PyValueError::new_err("recv: the worker stepping the envs panicked"))?
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let [h, w, c] = self.spec.obs_shape;
+        let k = pending.env_ids.len();
+        let ids: Vec<i64> = pending.env_ids.iter().map(|&i| i as i64).collect();
+        Ok((
+            ids.into_pyarray(py),
+            batch.obs.into_pyarray(py).reshape(vec![k, h, w, c])?,
+            batch.rewards.into_pyarray(py),
+            batch.terminated.into_pyarray(py),
+            batch.truncated.into_pyarray(py),
+            batch.final_obs.into_pyarray(py).reshape(vec![k, h, w, c])?,
+        ))
+    }
+
+    /// Sends not yet received.
+    #[getter]
+    fn pending(&self) -> usize {
+        self.pending.len()
     }
 }
 
@@ -266,14 +415,99 @@ impl NativeVecEnv {
         self.actions.len() * self.spec.obs_len()
     }
 
-    /// The envs, for `&self` methods (a panic while stepping leaves them usable as they are).
+    /// A `ValueError` naming `what` while sends wait for `recv` (their envs are in flight).
+    fn refuse_while_pending(&self, what: &str) -> PyResult<()> {
+        match self.pending.len() {
+            0 => Ok(()),
+            k => Err(field_error(
+                what,
+                format!("{k} send() calls wait for recv(); receive them first"),
+            )),
+        }
+    }
+
+    /// The envs (a panic while stepping leaves them usable as they are).
     fn lock(&self) -> std::sync::MutexGuard<'_, VecEnv> {
         self.venv.lock().unwrap_or_else(|p| p.into_inner())
     }
 }
 
+/// Whether observations of `spec` in `obs` mode go to Python in MiniGrid's own `obs["image"]`
+/// layout (`[x][y][c]`, what code written for Farama's package indexes) rather than hra's HWC:
+/// MiniGrid's symbolic observations. Every path that hands observations to Python applies it.
+pub(crate) fn python_layout(spec: &EnvSpec, obs: ObsMode) -> bool {
+    obs == ObsMode::Symbolic && minigrid::IDS.contains(&spec.id.as_str())
+}
+
+/// A step's buffers in the Python layout.
+trait ImageLayout {
+    /// The same buffers, borrowed again (to step into and then reorder).
+    fn reborrow(&mut self) -> StepOut<'_>;
+    /// Every observation row, and the final observation of each env that finished (the other
+    /// rows of `final_obs` are left as they are), into MiniGrid's `image` layout.
+    fn to_image_layout(&mut self, obs_len: usize);
+}
+
+impl ImageLayout for StepOut<'_> {
+    fn reborrow(&mut self) -> StepOut<'_> {
+        StepOut {
+            obs: &mut *self.obs,
+            rewards: &mut *self.rewards,
+            terminated: &mut *self.terminated,
+            truncated: &mut *self.truncated,
+            final_obs: &mut *self.final_obs,
+        }
+    }
+
+    fn to_image_layout(&mut self, obs_len: usize) {
+        minigrid::symbolic_to_image_layout(self.obs);
+        for (i, row) in self.final_obs.chunks_exact_mut(obs_len).enumerate() {
+            if self.terminated[i] || self.truncated[i] {
+                minigrid::symbolic_to_image_layout(row);
+            }
+        }
+    }
+}
+
+/// One `send` in flight: its envs and the worker stepping them.
+struct Pending {
+    env_ids: Vec<usize>,
+    handle: JoinHandle<Result<Batch, EnvError>>,
+}
+
+/// The buffers of one `send`'s step, owned by its worker and handed to NumPy by `recv`.
+struct Batch {
+    obs: Vec<u8>,
+    final_obs: Vec<u8>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+}
+
+impl Batch {
+    fn new(k: usize, obs_len: usize) -> Self {
+        Self {
+            obs: vec![0; k * obs_len],
+            final_obs: vec![0; k * obs_len],
+            rewards: vec![0.0; k],
+            terminated: vec![false; k],
+            truncated: vec![false; k],
+        }
+    }
+
+    fn out(&mut self) -> StepOut<'_> {
+        StepOut {
+            obs: &mut self.obs,
+            rewards: &mut self.rewards,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            final_obs: &mut self.final_obs,
+        }
+    }
+}
+
 /// The C-contiguous data of `array` (named `field` in errors), which must hold `len` elements.
-fn contiguous_mut<'a, T: numpy::Element>(
+pub(crate) fn contiguous_mut<'a, T: numpy::Element>(
     field: &str,
     array: &'a mut PyReadwriteArrayDyn<'_, T>,
     len: usize,
@@ -333,6 +567,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compute_advantages, m)?)?;
     m.add_function(wrap_pyfunction!(import_assets, m)?)?;
     m.add_class::<NativeVecEnv>()?;
+    single::register(m)?;
     m.add("registered_ids", hra_envs::registered_ids())?;
     Ok(())
 }

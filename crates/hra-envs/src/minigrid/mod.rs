@@ -66,6 +66,41 @@ mod rng;
 pub mod trace;
 mod view;
 
+/// Turns symbolic observations (`[N][7][7][3]` bytes in hra's layout, `[view y][view x][3]`,
+/// rows of the picture first as every HWC observation) into Farama MiniGrid's own
+/// `obs["image"]` layout (`[view x][view y][3]`), in place; being a transpose of a square, the
+/// same call turns them back. For code written against the Python package (hra's Python
+/// package hands MiniGrid's layout to its users).
+///
+/// ```
+/// use hra_envs::minigrid::symbolic_to_image_layout;
+/// let mut obs: Vec<u8> = (0..147).map(|i| i as u8).collect();
+/// let hra = obs.clone();
+/// symbolic_to_image_layout(&mut obs);
+/// // image[x = 2][y = 5] is hra's [y = 5][x = 2]
+/// assert_eq!(&obs[(2 * 7 + 5) * 3..][..3], &hra[(5 * 7 + 2) * 3..][..3]);
+/// symbolic_to_image_layout(&mut obs);
+/// assert_eq!(obs, hra);
+/// ```
+///
+/// # Panics
+/// If `obs.len()` is not a multiple of `7 * 7 * 3`.
+pub fn symbolic_to_image_layout(obs: &mut [u8]) {
+    const CELL: usize = 3;
+    let len = view::VIEW_CELLS * CELL;
+    assert_eq!(obs.len() % len, 0, "symbolic observations are [N][7][7][3]");
+    for one in obs.chunks_exact_mut(len) {
+        for y in 0..view::VIEW {
+            for x in y + 1..view::VIEW {
+                let (a, b) = ((y * view::VIEW + x) * CELL, (x * view::VIEW + y) * CELL);
+                for c in 0..CELL {
+                    one.swap(a + c, b + c);
+                }
+            }
+        }
+    }
+}
+
 pub use action::Action;
 pub use ascii::ASCII_LEGEND;
 pub use engine::MiniGrid;

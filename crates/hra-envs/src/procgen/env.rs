@@ -69,6 +69,64 @@ pub fn parse_env_id(id: &str) -> Option<(GameId, DistributionMode)> {
     Some((GameId::ALL[i / 2], mode))
 }
 
+/// Why an env id and a distribution mode given beside it name no registered env (see
+/// [`id_in_mode`]). The messages state the facts; each caller names its own field and fix.
+#[derive(Debug, PartialEq, thiserror::Error)]
+pub enum ModeError {
+    /// The id itself is unknown (the error to report first).
+    #[error("{0}")]
+    UnknownId(EnvError),
+    /// A distribution mode was given for an env that is not procgen.
+    #[error("only procgen environments have a distribution mode, not {0}")]
+    NotProcgen(String),
+    /// The mode is no procgen mode, or not one this game has.
+    #[error("{0}")]
+    BadMode(ProcgenError),
+    /// The id already names the other mode (`procgen-<game>-hard-v0` with `easy`).
+    #[error("\"{}\" contradicts {id}; its easy id is {easy_id}", mode.name())]
+    Contradicts {
+        /// The mode given.
+        mode: DistributionMode,
+        /// The id given.
+        id: String,
+        /// The game's easy id, which takes either mode.
+        easy_id: &'static str,
+    },
+}
+
+/// The registered id that `id` with the distribution mode `mode` beside it names: procgen's
+/// `hard` turns `procgen-<game>-v0` into `procgen-<game>-hard-v0`, `easy` keeps it; an id that
+/// already names `hard` takes `hard` only. The one rule behind `env.distribution_mode` in hra's
+/// configs and `distribution_mode=` in the Python package (`obs` only picks which spec checks
+/// that a non-procgen id exists).
+///
+/// ```
+/// use hra_envs::ObsMode;
+/// use hra_envs::procgen::{ModeError, id_in_mode};
+/// assert_eq!(id_in_mode("procgen-maze-v0", "hard", ObsMode::Rgb), Ok("procgen-maze-hard-v0"));
+/// assert_eq!(id_in_mode("procgen-maze-hard-v0", "hard", ObsMode::Rgb), Ok("procgen-maze-hard-v0"));
+/// assert!(matches!(id_in_mode("procgen-maze-hard-v0", "easy", ObsMode::Rgb), Err(ModeError::Contradicts { .. })));
+/// assert!(matches!(id_in_mode("MiniGrid-FourRooms-v0", "easy", ObsMode::Rgb), Err(ModeError::NotProcgen(_))));
+/// ```
+///
+/// # Errors
+/// [`ModeError`]: an unknown id, a mode for a non-procgen env, an unknown mode, a contradiction.
+pub fn id_in_mode(id: &str, mode: &str, obs: ObsMode) -> Result<&'static str, ModeError> {
+    let Some((game, id_mode)) = parse_env_id(id) else {
+        crate::spec(id, obs).map_err(ModeError::UnknownId)?;
+        return Err(ModeError::NotProcgen(id.to_string()));
+    };
+    let mode = DistributionMode::parse_for(game, mode).map_err(ModeError::BadMode)?;
+    if id_mode != DistributionMode::Easy && id_mode != mode {
+        return Err(ModeError::Contradicts {
+            mode,
+            id: id.to_string(),
+            easy_id: env_id(game, DistributionMode::Easy),
+        });
+    }
+    Ok(env_id(game, mode))
+}
+
 /// Why `id`, which starts like a procgen id (`procgen-…`) but is not registered, names no
 /// environment: an unknown or unported game, a distribution mode this port does not have
 /// (`extreme`, `memory`, `exploration`), or a malformed id. `None` for ids without the prefix.

@@ -108,7 +108,8 @@ pub use engine::{
     PLAYER, SPACE, TRAIL, WALL_OBJ,
 };
 pub use env::{
-    ProcgenEnv, env_id, env_ids, env_spec, level_seed_of, parse_env_id, unregistered_id_error,
+    ModeError, ProcgenEnv, env_id, env_ids, env_spec, id_in_mode, level_seed_of, parse_env_id,
+    unregistered_id_error,
 };
 pub use score::{ScoreRange, score_range};
 pub use trace::{Mismatch, ReplayReport, Trace, read_trace_file, replay_trace, replay_trace_as};

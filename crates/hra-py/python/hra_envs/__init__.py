@@ -2,6 +2,10 @@
 
 - :func:`make_vec`: N envs of one id (MiniGrid, Crafter, Procgen) as a
   ``gymnasium.vector.VectorEnv``, stepped in Rust by hra-envs' ``VecEnv`` with the GIL released.
+- :func:`make`: one env as a ``gymnasium.Env`` (``reset(seed=S)`` plays Rust's level ``S``);
+  every id is registered with Gymnasium as ``hra/<id>``.
+- :class:`ProcgenGame`: procgen's game with procgen's own options and level sequence, with the
+  ``state()`` the recorded traces hold.
 - :func:`advantages`: multi-horizon GAE and the HRA combiners of ``hra advantages``
   (hra-core's case schema), returning NumPy arrays.
 
@@ -10,12 +14,16 @@ Bad arguments raise ``ValueError`` whose message starts with the argument's name
 
 from ._advantages import advantages
 from ._native import registered_ids as _registered_ids
+from ._single import HraEnv, ProcgenGame, _register_all, make
 from ._vector import HraVectorEnv, make_vec
 
 #: Every env id ``make_vec`` accepts, in hra's registry order.
 registered_ids = tuple(_registered_ids)
 
-__all__ = ["advantages", "make_vec", "import_assets", "HraVectorEnv", "registered_ids"]
+__all__ = ["advantages", "make", "make_vec", "import_assets", "HraEnv", "HraVectorEnv",
+           "ProcgenGame", "registered_ids"]
+
+_register_all()
 
 
 def import_assets(wheel=None):

@@ -79,6 +79,7 @@ class HraVectorEnv(VectorEnv):
         self._terminated = np.zeros(n, dtype=np.bool_)
         self._truncated = np.zeros(n, dtype=np.bool_)
         self._native.observe(self._obs)
+        self._reset_batch = None
 
     def _build(self, seed):
         self._seed = seed
@@ -105,9 +106,13 @@ class HraVectorEnv(VectorEnv):
         """New episodes in every env; ``seed`` (an int) restarts every level stream from it."""
         if options:
             raise ValueError(f"options: hra envs take no reset options, got {options!r}")
+        self._reset_batch = None
         if seed is None:
             self._native.reset(self._obs)
         else:
+            if self._native.pending:
+                raise ValueError(f"reset: {self._native.pending} send() calls wait for recv(); "
+                                 "receive them first")
             self._native = self._build(_count("seed", seed, 0))
             self._native.observe(self._obs)
         return self._out(self._obs), {}
@@ -132,6 +137,49 @@ class HraVectorEnv(VectorEnv):
             infos["_final_obs"] = finished
         return (self._out(self._obs), self._rewards.copy(), self._terminated.copy(),
                 self._truncated.copy(), infos)
+
+    def send(self, actions, env_ids=None):
+        """EnvPool's asynchronous step: hands the step of envs ``env_ids`` (all when None; env
+        ``env_ids[k]`` takes ``actions[k]``) to a Rust worker thread and returns at once, so the
+        caller can compute while they step; :meth:`recv` collects the result. Sends queue up
+        (several may be in flight, each env in one at a time); :meth:`step` and :meth:`reset`
+        wait until every send is received."""
+        actions = np.asarray(actions)
+        ids = np.arange(self.num_envs) if env_ids is None else np.asarray(env_ids)
+        if ids.ndim != 1 or ids.dtype.kind not in "iu":
+            raise ValueError(f"env_ids: expected a 1-d array of env indices, got {env_ids!r}")
+        if actions.shape != ids.shape:
+            raise ValueError(f"actions: expected shape {ids.shape} (one per env id), got {actions.shape}")
+        if actions.dtype.kind not in "iu":
+            raise ValueError(f"actions: expected integers, got dtype {actions.dtype}")
+        self._native.send(actions.astype(np.int64).tolist(), ids.astype(np.int64).tolist())
+
+    def recv(self):
+        """The oldest :meth:`send`'s result, waiting for it: ``(obs, rewards, terminated,
+        truncated, infos)`` with one row per env sent, in the order sent, and
+        ``infos["env_id"]`` naming them (after :meth:`async_reset`, every env's first
+        observation). Finished envs reset in that step, as in :meth:`step`."""
+        if self._reset_batch is not None:
+            batch, self._reset_batch = self._reset_batch, None
+            return batch
+        env_ids, obs, rewards, terminated, truncated, final_obs = self._native.recv()
+        infos = {"env_id": env_ids}
+        finished = terminated | truncated
+        if finished.any():
+            final = np.full(len(env_ids), None, dtype=object)
+            for row in np.flatnonzero(finished):
+                final[row] = final_obs[row]
+            infos["final_obs"] = final
+            infos["_final_obs"] = finished
+        return obs, rewards, terminated, truncated, infos
+
+    def async_reset(self, *, seed=None):
+        """EnvPool's start of an asynchronous loop: resets every env (as :meth:`reset`) and
+        makes their first observations the next :meth:`recv`'s result."""
+        obs, _ = self.reset(seed=seed)
+        n = self.num_envs
+        self._reset_batch = (obs.copy(), np.zeros(n, np.float32), np.zeros(n, np.bool_),
+                             np.zeros(n, np.bool_), {"env_id": np.arange(n, dtype=np.int64)})
 
     def close_extras(self, **kwargs):
         self._native = None
