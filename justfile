@@ -36,6 +36,14 @@ test:
 test-cpu:
     cargo test --workspace
 
+# The Python package's tests CI runs (issue 27): `pip install ./crates/hra-py` (maturin builds the
+# abi3 wheel from this clone) into a fresh venv with gymnasium, numpy and pytest, then pytest on
+# crates/hra-py/tests. Needs python3 with venv and network to PyPI; VENV picks the venv's place.
+test-python VENV="target/hra-py-venv":
+    python3 -m venv --clear {{VENV}}
+    CARGO_TARGET_DIR="$PWD/target/hra-py" {{VENV}}/bin/pip install --quiet ./crates/hra-py gymnasium numpy pytest
+    {{VENV}}/bin/python -m pytest crates/hra-py/tests -q
+
 # The learning test CI runs: MultiRoom-N2-S4 in release must reach its bar within 300k steps
 # (about 20 s once built). HRA_LEARNING_SEED=S picks another seed.
 test-learning:
