@@ -185,16 +185,21 @@ pub struct StepBuffers {
 impl StepBuffers {
     /// Buffers sized for `venv`, `obs` holding its current observations, the rest zeroed.
     pub fn new(venv: &VecEnv) -> Self {
-        let (n, len) = (venv.num_envs(), venv.obs_len());
-        let mut buffers = Self {
-            obs: vec![0; n * len],
-            rewards: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            final_obs: vec![0; n * len],
-        };
+        let mut buffers = Self::zeroed(venv.num_envs(), venv.obs_len());
         venv.observe(&mut buffers.obs);
         buffers
+    }
+
+    /// Zeroed buffers of `rows` envs with observations of `obs_len` bytes (for
+    /// [`VecEnv::step_envs`], whose buffers have one row per env stepped).
+    pub fn zeroed(rows: usize, obs_len: usize) -> Self {
+        Self {
+            obs: vec![0; rows * obs_len],
+            rewards: vec![0.0; rows],
+            terminated: vec![false; rows],
+            truncated: vec![false; rows],
+            final_obs: vec![0; rows * obs_len],
+        }
     }
 
     /// The buffers as the [`StepOut`] of one [`VecEnv::step`].

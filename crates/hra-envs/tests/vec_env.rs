@@ -280,25 +280,17 @@ fn stepping_some_envs_in_any_order_is_stepping_them_in_a_full_step() {
             [&[1], &[2, 4, 0, 3]]
         };
         for ids in order {
-            let k = ids.len();
-            let (mut obs, mut fin) = (vec![0; k * len], vec![0; k * len]);
-            let (mut rew, mut te, mut tr) = (vec![0.0; k], vec![false; k], vec![false; k]);
+            let mut some = StepBuffers::zeroed(ids.len(), len);
             let acts: Vec<usize> = ids.iter().map(|&i| actions[i]).collect();
-            let out = hra_envs::StepOut {
-                obs: &mut obs,
-                rewards: &mut rew,
-                terminated: &mut te,
-                truncated: &mut tr,
-                final_obs: &mut fin,
-            };
-            parts.step_envs(ids, &acts, out).unwrap();
+            parts.step_envs(ids, &acts, some.out()).unwrap();
             for (row, &i) in ids.iter().enumerate() {
                 let rows = |b: &[u8], r: usize| b[r * len..(r + 1) * len].to_vec();
-                assert_eq!(rows(&obs, row), rows(&full.obs, i), "step {t} env {i}");
-                assert_eq!(rew[row], full.rewards[i]);
-                assert_eq!((te[row], tr[row]), (full.terminated[i], full.truncated[i]));
-                if te[row] || tr[row] {
-                    assert_eq!(rows(&fin, row), rows(&full.final_obs, i));
+                assert_eq!(rows(&some.obs, row), rows(&full.obs, i), "step {t} env {i}");
+                assert_eq!(some.rewards[row], full.rewards[i]);
+                let flags = (some.terminated[row], some.truncated[row]);
+                assert_eq!(flags, (full.terminated[i], full.truncated[i]));
+                if flags.0 || flags.1 {
+                    assert_eq!(rows(&some.final_obs, row), rows(&full.final_obs, i));
                 }
             }
         }
@@ -321,16 +313,10 @@ fn step_envs_refuses_bad_ids_actions_and_buffers_before_moving() {
     let len = v.obs_len();
     let before = v.state();
     let mut try_step = |ids: &[usize], acts: &[usize], rows: usize| {
-        let (mut obs, mut fin) = (vec![0; rows * len], vec![0; rows * len]);
-        let (mut rew, mut te, mut tr) = (vec![0.0; rows], vec![false; rows], vec![false; rows]);
-        let out = hra_envs::StepOut {
-            obs: &mut obs,
-            rewards: &mut rew,
-            terminated: &mut te,
-            truncated: &mut tr,
-            final_obs: &mut fin,
-        };
-        v.step_envs(ids, acts, out).unwrap_err().to_string()
+        let mut buffers = StepBuffers::zeroed(rows, len);
+        v.step_envs(ids, acts, buffers.out())
+            .unwrap_err()
+            .to_string()
     };
     assert!(try_step(&[0, 3], &[1, 1], 2).contains("env id 3 is out of range (0..3)"));
     assert!(try_step(&[1, 1], &[1, 1], 2).contains("env id 1 is given twice"));

@@ -20,7 +20,8 @@ use std::thread::JoinHandle;
 use hra_envs::minigrid;
 use hra_envs::procgen::{self, ModeError};
 use hra_envs::{
-    Art, EnvError, EnvSpec, LevelSampler, LevelSplit, ObsMode, StepOut, VecEnv, VecEnvConfig,
+    Art, EnvError, EnvSpec, LevelSampler, LevelSplit, ObsMode, StepBuffers, StepOut, VecEnv,
+    VecEnvConfig,
 };
 use numpy::{
     IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadwriteArrayDyn,
@@ -188,29 +189,10 @@ impl NativeVecEnv {
         })
     }
 
-    /// The registered id the envs play (with the distribution mode folded in).
+    /// The envs' spec.
     #[getter]
-    fn env_id(&self) -> String {
-        self.spec.id.clone()
-    }
-
-    /// Shape of one observation, `(height, width, channels)`.
-    #[getter]
-    fn obs_shape(&self) -> (usize, usize, usize) {
-        let [h, w, c] = self.spec.obs_shape;
-        (h, w, c)
-    }
-
-    /// Number of discrete actions.
-    #[getter]
-    fn num_actions(&self) -> usize {
-        self.spec.num_actions
-    }
-
-    /// Step limit after which an episode is truncated.
-    #[getter]
-    fn max_episode_steps(&self) -> u32 {
-        self.spec.max_episode_steps
+    fn spec(&self) -> Spec {
+        Spec(self.spec.clone())
     }
 
     /// The level (reset seed) each env is playing.
@@ -353,7 +335,7 @@ impl NativeVecEnv {
         let worker_ids = ids.clone();
         let image_layout = self.image_layout;
         let handle = std::thread::spawn(move || {
-            let mut batch = Batch::new(worker_ids.len(), len);
+            let mut batch = StepBuffers::zeroed(worker_ids.len(), len);
             let mut venv = venv.lock().unwrap_or_else(|p| p.into_inner());
             venv.step_envs(&worker_ids, &acts, batch.out())?;
             if image_layout {
@@ -469,41 +451,45 @@ impl ImageLayout for StepOut<'_> {
     }
 }
 
+/// An env's spec for Python (`native.spec` of both native env classes): the registered id
+/// (with the distribution mode folded in), the observation shape, the number of actions and the
+/// step limit.
+#[pyclass(module = "hra_envs._native", frozen)]
+pub(crate) struct Spec(pub(crate) EnvSpec);
+
+#[pymethods]
+impl Spec {
+    /// The registered id.
+    #[getter]
+    fn env_id(&self) -> String {
+        self.0.id.clone()
+    }
+
+    /// Shape of one observation, `(height, width, channels)`.
+    #[getter]
+    fn obs_shape(&self) -> (usize, usize, usize) {
+        let [h, w, c] = self.0.obs_shape;
+        (h, w, c)
+    }
+
+    /// Number of discrete actions.
+    #[getter]
+    fn num_actions(&self) -> usize {
+        self.0.num_actions
+    }
+
+    /// Step limit after which an episode is truncated.
+    #[getter]
+    fn max_episode_steps(&self) -> u32 {
+        self.0.max_episode_steps
+    }
+}
+
 /// One `send` in flight: its envs and the worker stepping them.
 struct Pending {
     env_ids: Vec<usize>,
-    handle: JoinHandle<Result<Batch, EnvError>>,
-}
-
-/// The buffers of one `send`'s step, owned by its worker and handed to NumPy by `recv`.
-struct Batch {
-    obs: Vec<u8>,
-    final_obs: Vec<u8>,
-    rewards: Vec<f32>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-}
-
-impl Batch {
-    fn new(k: usize, obs_len: usize) -> Self {
-        Self {
-            obs: vec![0; k * obs_len],
-            final_obs: vec![0; k * obs_len],
-            rewards: vec![0.0; k],
-            terminated: vec![false; k],
-            truncated: vec![false; k],
-        }
-    }
-
-    fn out(&mut self) -> StepOut<'_> {
-        StepOut {
-            obs: &mut self.obs,
-            rewards: &mut self.rewards,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-            final_obs: &mut self.final_obs,
-        }
-    }
+    /// Its buffers (`StepBuffers::zeroed`, one row per env sent), handed to NumPy by `recv`.
+    handle: JoinHandle<Result<StepBuffers, EnvError>>,
 }
 
 /// The C-contiguous data of `array` (named `field` in errors), which must hold `len` elements.
@@ -567,6 +553,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compute_advantages, m)?)?;
     m.add_function(wrap_pyfunction!(import_assets, m)?)?;
     m.add_class::<NativeVecEnv>()?;
+    m.add_class::<Spec>()?;
     single::register(m)?;
     m.add("registered_ids", hra_envs::registered_ids())?;
     Ok(())

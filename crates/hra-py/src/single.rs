@@ -13,7 +13,7 @@ use pyo3::types::PyDict;
 use hra_envs::minigrid;
 
 use crate::{
-    build_error, contiguous_mut, field_error, level_sampler, python_layout, registered_id,
+    Spec, build_error, contiguous_mut, field_error, level_sampler, python_layout, registered_id,
 };
 
 /// A built env: procgen's kept as its concrete type so that `state()` can read its game.
@@ -106,29 +106,10 @@ impl NativeEnv {
         })
     }
 
-    /// The registered id (with the distribution mode folded in).
+    /// The env's spec.
     #[getter]
-    fn env_id(&self) -> String {
-        self.spec.id.clone()
-    }
-
-    /// Shape of one observation, `(height, width, channels)`.
-    #[getter]
-    fn obs_shape(&self) -> (usize, usize, usize) {
-        let [h, w, c] = self.spec.obs_shape;
-        (h, w, c)
-    }
-
-    /// Number of discrete actions.
-    #[getter]
-    fn num_actions(&self) -> usize {
-        self.spec.num_actions
-    }
-
-    /// Step limit after which an episode is truncated.
-    #[getter]
-    fn max_episode_steps(&self) -> u32 {
-        self.spec.max_episode_steps
+    fn spec(&self) -> Spec {
+        Spec(self.spec.clone())
     }
 
     /// The level (reset seed) the current episode plays.

@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import _native
-from ._vector import _count, _default_art, _name
+from ._vector import _count, _default_art, _name, _SpecProperties
 
 
 def _action(value, num_actions):
@@ -30,7 +30,7 @@ def _action(value, num_actions):
     return int(value)
 
 
-class HraEnv(gym.Env):
+class HraEnv(_SpecProperties, gym.Env):
     """One env of an hra env id; build it with :func:`make` (or ``gymnasium.make("hra/<id>")``).
 
     Observations are uint8 ``(H, W, C)``: RGB pictures, or MiniGrid's symbolic ``[7, 7, 3]``
@@ -55,21 +55,11 @@ class HraEnv(gym.Env):
             level_start=_count("level_start", level_start, 0),
             split=_name("split", split),
         )
-        shape = self._native.obs_shape
+        shape = self._native.spec.obs_shape
         self.observation_space = gym.spaces.Box(0, 255, shape=shape, dtype=np.uint8)
-        self.action_space = gym.spaces.Discrete(self._native.num_actions)
+        self.action_space = gym.spaces.Discrete(self._native.spec.num_actions)
         self.render_mode = render_mode
         self._obs = np.zeros(shape, dtype=np.uint8)
-
-    @property
-    def env_id(self):
-        """The registered id the env plays (``distribution_mode`` folded in)."""
-        return self._native.env_id
-
-    @property
-    def max_episode_steps(self):
-        """Step limit after which an episode is truncated."""
-        return self._native.max_episode_steps
 
     @property
     def level(self):
@@ -88,7 +78,7 @@ class HraEnv(gym.Env):
 
     def step(self, action):
         """One step; after ``terminated`` or ``truncated`` call :meth:`reset`."""
-        action = _action(action, self._native.num_actions)
+        action = _action(action, self._native.spec.num_actions)
         reward, terminated, truncated = self._native.step(action, self._obs)
         return self._obs.copy(), float(reward), terminated, truncated, {"level": self._native.level}
 

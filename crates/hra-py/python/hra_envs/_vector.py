@@ -38,7 +38,21 @@ def _name(field, value):
     return value
 
 
-class HraVectorEnv(VectorEnv):
+class _SpecProperties:
+    """``env_id`` and ``max_episode_steps`` of an env built on a native env (``self._native``)."""
+
+    @property
+    def env_id(self):
+        """The registered id played (``distribution_mode`` folded in)."""
+        return self._native.spec.env_id
+
+    @property
+    def max_episode_steps(self):
+        """Step limit after which an episode is truncated."""
+        return self._native.spec.max_episode_steps
+
+
+class HraVectorEnv(_SpecProperties, VectorEnv):
     """N envs of one hra env id; build it with :func:`make_vec`.
 
     ``reset(seed=S)`` rebuilds the envs as ``make_vec(..., seed=S)`` would (the same levels in
@@ -64,9 +78,9 @@ class HraVectorEnv(VectorEnv):
         self._copy = bool(copy)
         self._native = self._build(_count("seed", seed, 0))
         self.num_envs = self._options["num_envs"]
-        shape = self._native.obs_shape
+        shape = self._native.spec.obs_shape
         self.single_observation_space = gym.spaces.Box(0, 255, shape=shape, dtype=np.uint8)
-        self.single_action_space = gym.spaces.Discrete(self._native.num_actions)
+        self.single_action_space = gym.spaces.Discrete(self._native.spec.num_actions)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
@@ -84,16 +98,6 @@ class HraVectorEnv(VectorEnv):
     def _build(self, seed):
         self._seed = seed
         return _native.NativeVecEnv(seed=seed, **self._options)
-
-    @property
-    def env_id(self):
-        """The registered id the envs play (``distribution_mode`` folded in)."""
-        return self._native.env_id
-
-    @property
-    def max_episode_steps(self):
-        """Step limit after which an episode is truncated."""
-        return self._native.max_episode_steps
 
     def levels(self):
         """The level (reset seed) each env is playing, as ``uint64`` ``[N]``."""
