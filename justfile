@@ -42,6 +42,10 @@ test-cpu:
 test-python VENV="target/hra-py-venv":
     python3 -m venv --clear {{VENV}}
     CARGO_TARGET_DIR="$PWD/target/hra-py" {{VENV}}/bin/pip install --quiet ./crates/hra-py gymnasium numpy pytest
+    # The import test runs end to end where `just procgen-assets` left procgen's wheel in the cache.
+    for wheel in "${HRA_CACHE_DIR:-${XDG_CACHE_HOME:-$HOME/.cache}/hra}"/downloads/procgen-0.10.7-*.whl; do \
+        if [ -z "${HRA_PROCGEN_WHEEL:-}" ] && [ -f "$wheel" ]; then export HRA_PROCGEN_WHEEL="$wheel"; fi; \
+    done; \
     {{VENV}}/bin/python -m pytest crates/hra-py/tests -q
 
 # The learning test CI runs: MultiRoom-N2-S4 in release must reach its bar within 300k steps
