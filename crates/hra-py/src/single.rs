@@ -55,8 +55,8 @@ struct NativeEnv {
     /// The env (a Python object must be shareable between threads; an env is only `Send`).
     env: Mutex<AnyEnv>,
     spec: EnvSpec,
-    /// Levels for resets without a seed: `LevelSampler(...).stream(last seed, 0)`.
-    levels: hra_envs::LevelSampler,
+    /// Levels for resets without a seed: `LevelSampler(...).stream(last seed, 0)` (its sampler
+    /// is the level set of `num_levels`, `level_start`, `split`).
     stream: LevelStream,
     /// The level the current episode plays.
     level: u64,
@@ -84,7 +84,6 @@ impl NativeEnv {
         let art = Art::parse(art).map_err(|e| field_error("art", e))?;
         let levels = level_sampler(level_start, num_levels, split)?;
         let env_id = registered_id(env_id, distribution_mode, obs_mode)?;
-        let spec = hra_envs::spec(&env_id, obs_mode).map_err(build_error)?;
         let env = py
             .detach(|| {
                 if hra_envs::procgen::parse_env_id(&env_id).is_some() {
@@ -95,12 +94,12 @@ impl NativeEnv {
                 }
             })
             .map_err(build_error)?;
+        let spec = env.env().spec().clone();
         Ok(Self {
             env: Mutex::new(env),
             image_layout: python_layout(&spec, obs_mode),
             spec,
             stream: levels.stream(0, 0),
-            levels,
             level: 0,
             phase: Phase::Unstarted,
         })
@@ -130,7 +129,7 @@ impl NativeEnv {
         let obs = contiguous_mut("obs", &mut obs, self.spec.obs_len())?;
         self.level = match seed {
             Some(seed) => {
-                self.stream = self.levels.stream(seed, 0);
+                self.stream = self.stream.sampler().stream(seed, 0);
                 seed
             }
             None => self.stream.next(),
