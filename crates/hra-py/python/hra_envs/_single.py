@@ -124,15 +124,10 @@ class ProcgenGame:
     """
 
     def __init__(self, game, distribution_mode="easy", start_level=0, num_levels=0, rand_seed=0):
-        def integer(field, value):
-            if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-                raise ValueError(f"{field}: expected an integer, got {value!r}")
-            return int(value)
-
         self._native = _native.NativeProcgenGame(
             _name("game", game), _name("distribution_mode", distribution_mode),
-            integer("start_level", start_level), integer("num_levels", num_levels),
-            integer("rand_seed", rand_seed))
+            _count("start_level", start_level, 0), _count("num_levels", num_levels, 0),
+            _count("rand_seed", rand_seed, 0))
 
     def act(self, action):
         """One step with ``action`` (0..15); returns ``(reward, first)``, ``first`` meaning the
